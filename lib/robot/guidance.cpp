@@ -4,7 +4,21 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/pose_eigen.h"
+
 namespace sg {
+
+bool BodyPoseFromState(const PoseState& st, BodyPose* pose) {
+  if (!st.usable()) return false;
+  pose->position_mm = ToEigen(st.position_mm);
+  pose->orientation = ToEigen(st.orientation);
+  pose->velocity_mm_s = ToEigen(st.velocity_mm_s);
+  pose->acceleration_mm_s2 = ToEigen(st.acceleration_mm_s2);
+  pose->angular_velocity_deg_s = ToEigen(st.angular_velocity_deg_s);
+  pose->angular_acceleration_deg_s2 = ToEigen(st.angular_acceleration_deg_s2);
+  return true;
+}
+
 namespace {
 
 bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }

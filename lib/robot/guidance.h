@@ -31,6 +31,7 @@
 #include <string>
 
 #include "core/kuka_rotation.h"
+#include "core/wire.h"
 #include "robot/motion.h"
 #include "robot/registration.h"
 
@@ -75,6 +76,10 @@ struct BodyPose {  // tracked body in the left camera frame
   Eigen::Vector3d angular_velocity_deg_s = Eigen::Vector3d::Zero();  // camera frame
   Eigen::Vector3d angular_acceleration_deg_s2 = Eigen::Vector3d::Zero();
 };
+
+// The filter's answer (posefilter's pose-at, lib/filter) as guidance takes it: false when it is
+// not usable (stale, invalid), and then `pose` is left as it was.
+bool BodyPoseFromState(const PoseState& state, BodyPose* pose);
 
 struct RKorr {
   double x = 0, y = 0, z = 0;  // mm
