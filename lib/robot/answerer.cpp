@@ -650,9 +650,12 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
   const double cycle_ms = min_rx_delta_ms_ ? double(min_rx_delta_ms_) : 4.0;
   RecordAnswer(rx_real_ns, sent_real, cycle_ms);
   lock.unlock();
-  // Now, in the slack before the next telegram: the pose for when that one is due.
+  // Now, in the slack before the next telegram: the pose its answer commands. The controller
+  // takes that answer as the set point of the telegram after it, and the robot reaches a set
+  // point the follow delay (lead time) later: two cycles from this telegram plus the lead time.
   const int64_t fetch_start = NowNs();
-  const int64_t ahead = int64_t((cycle_ms + EffectiveLeadMs(cycle_ms)) * 1e6) - (fetch_start - now);
+  const int64_t ahead =
+      int64_t(PoseAheadMs(cycle_ms, EffectiveLeadMs(cycle_ms)) * 1e6) - (fetch_start - now);
   cached_have_pose_ = pose_fn_ && pose_fn_(fetch_start, std::max<int64_t>(0, ahead), &cached_pose_,
                                            &cached_pose_ns_);
   const double fetch_us = (NowNs() - fetch_start) * 1e-3;

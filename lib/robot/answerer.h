@@ -106,8 +106,9 @@ class RsiAnswerer {
   enum class LogLevel { kInfo, kWarning, kNotice, kError };
   using LogFn = std::function<void(LogLevel, const std::string&)>;
   // Called on the answering thread right after each answer is sent, off the critical path: the
-  // pose predicted for `ahead_ns` after now_ns (CLOCK_MONOTONIC ns), i.e. when the next telegram
-  // is due plus the lead time (when the robot will actually be where that answer sends it);
+  // pose predicted for `ahead_ns` after now_ns (CLOCK_MONOTONIC ns), i.e. when the robot will
+  // actually be where the next answer sends it: the controller takes that answer as the set
+  // point of the telegram after the next, plus the lead time (robot_model.h's time line);
   // false if none. *pose_time_ns = when it was measured, same clock. The next answer uses
   // it, so a slow upstream never delays an answer.
   using PoseFn =
@@ -125,12 +126,16 @@ class RsiAnswerer {
   void SetRegistration(const Registration& r);  // now (re-anchors)
   void SetEngaged(bool engaged);
   bool engaged() const;
-  // How far beyond the next telegram's due time the pose is predicted (ms); < 0: the robot
+  // How far beyond the due time of the telegram that carries the next answer's set point the
+  // pose is predicted (ms); < 0: the robot
   // model's follow delay (lib/rsi/robot_model.h) at the controller's cycle. Takes effect now.
   void SetLeadTime(double ms) { lead_ms_.store(ms, std::memory_order_relaxed); }
   double lead_time() const { return lead_ms_.load(std::memory_order_relaxed); }
   // The lead time in use at a cycle of cycle_ms (resolves the automatic value).
   double EffectiveLeadMs(double cycle_ms) const;
+  // How far after a telegram the pose fetched after its answer is predicted (ms): the next
+  // answer is applied with the telegram after the next one, and reached lead_ms after that.
+  static double PoseAheadMs(double cycle_ms, double lead_ms) { return 2 * cycle_ms + lead_ms; }
 
   void SetLog(LogFn fn) { log_ = std::move(fn); }
   void SetPoseSource(PoseFn fn) { pose_fn_ = std::move(fn); }

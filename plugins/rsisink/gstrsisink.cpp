@@ -16,8 +16,9 @@
  * answering thread (SCHED_FIFO when allowed). It answers from NULL→READY on (GstBaseSink::start),
  * before the first pose arrives, with a zero / hold correction: the robot may start RSI before the
  * cameras do. Each cycle it sends the "pose-at" query upstream for the running time at which the
- * robot will actually be where the next answer sends it: the next telegram's due time plus
- * `lead-time` (by default the robot model's dead time and drive lag); posefilter answers with its
+ * robot will actually be where the next answer sends it: the controller applies that answer with
+ * the telegram after the next, so that telegram's due time plus `lead-time` (by default the
+ * robot model's dead time and drive lag); posefilter answers with its
  * prediction. When nothing answers it uses the newest pose buffer. It never follows before it is
  * engaged (`engaged`, the `engage` / `disengage` action signals, or the controller's digital input
  * named by `engage-input`).
@@ -486,19 +487,8 @@ static void gst_rsi_sink_get_property(GObject *object, guint prop_id, GValue *va
   }
 }
 
-static bool PoseFromState(const sg::PoseState &st, sg::BodyPose *pose) {
-  if (!st.usable()) return false;
-  pose->position_mm = {st.position_mm.x, st.position_mm.y, st.position_mm.z};
-  pose->orientation = sg::ToEigen(st.orientation);
-  auto v = [](const sg::Vec3 &a) { return Eigen::Vector3d(a.x, a.y, a.z); };
-  pose->velocity_mm_s = v(st.velocity_mm_s);
-  pose->acceleration_mm_s2 = v(st.acceleration_mm_s2);
-  pose->angular_velocity_deg_s = v(st.angular_velocity_deg_s);
-  pose->angular_acceleration_deg_s2 = v(st.angular_acceleration_deg_s2);
-  return true;
-}
-
-// On the answering thread, after each answer: the pose for now + ahead_ns (+ lead-time).
+// On the answering thread, after each answer: the pose for now + ahead_ns (two cycles +
+// lead-time).
 static bool gst_rsi_sink_pose_at(GstRsiSink *self, int64_t now_ns, int64_t ahead_ns,
                                  sg::BodyPose *pose, int64_t *pose_ns) {
   RsiSinkImpl &impl = *self->impl;
@@ -519,7 +509,7 @@ static bool gst_rsi_sink_pose_at(GstRsiSink *self, int64_t now_ns, int64_t ahead
       if (answered) {
         gst_object_unref(clock);
         ++impl.queries_answered;
-        if (!PoseFromState(st, pose)) return false;  // upstream says: no usable pose now
+        if (!sg::BodyPoseFromState(st, pose)) return false;  // upstream says: no usable pose now
         const int64_t age =
             st.measurement_ns <= rt_now ? int64_t(rt_now - st.measurement_ns) : int64_t(0);
         *pose_ns = now_ns - age;
@@ -595,7 +585,7 @@ static GstFlowReturn gst_rsi_sink_render(GstBaseSink *sink, GstBuffer *buf) {
   if (impl.mode == 1) {
     sg::PoseState st;
     ok = sg::Decode(map.data, map.size, &st, &error);
-    usable = ok && PoseFromState(st, &pose);
+    usable = ok && sg::BodyPoseFromState(st, &pose);
   } else {
     sg::MarkerPose mp;
     ok = sg::Decode(map.data, map.size, &mp, &error);
@@ -726,8 +716,9 @@ static void gst_rsi_sink_class_init(GstRsiSinkClass *klass) {
   // The blurb states the automatic value the robot model gives, so gst-inspect cannot drift.
   static char lead_blurb[320];
   g_snprintf(lead_blurb, sizeof lead_blurb,
-             "The pose-at query asks for the instant the next telegram is due plus this (ms): "
-             "when the robot will actually be where that answer sends it; -1 = the robot "
+             "The pose-at query asks for the due time of the telegram that applies the next "
+             "answer (two cycles ahead) plus this (ms): when the robot will actually be where "
+             "that answer sends it; -1 = the robot "
              "model's dead time + drive lag at the controller's cycle (lib/rsi/robot_model.h: "
              "%.1f ms at 4 ms)",
              1e3 * sg::RobotFollowDelayS(sg::RobotModelParams(), 0.004));

@@ -1,0 +1,360 @@
+// Deterministic closed-loop replay of a virtual-cell run: the run's triangulated poses, at the
+// instants they reached posefilter, go through the filter (lib/filter), rsisink's cycle
+// (lib/robot: the pose-at query lead-time ahead, Guidance) and krc4-sim's robot model
+// (lib/rsi) in simulated time, on the run's own 4 ms cycle grid and engage cycle. The figures
+// are cell-report's (the demo's summary), so the live run and each replayed setting are compared
+// on the same poses, the same dropouts and the same truth: what the live demo cannot do, since
+// no two of its runs see the same frames.
+//
+// What the replay leaves out: rendering and vision (it reuses their output), the host's timing
+// (no late answers: every cycle is answered on time), the pose covariance's off-diagonal terms
+// (the pose log keeps only its 1-sigma figures; depth gets 2.5x the lateral sigma, along the
+// viewing ray), POSCORR's clamp (rsisink's own limits are inside it). So the replay is close to
+// the live run, not equal: on the run it checks (CheckFilter, printed first) its filter states
+// differ from posefilter's logged ones by ~0.08 mm / 7 mm/s RMS, and its following error by a
+// few tenths of a mm RMS. Compare settings with each other in one replay, not with the live
+// figure.
+//
+//   loop_replay [--set "key=value ..."]... [--keep DIR] RUN_DIR...
+// RUN_DIR: a demo's OUT (truth.csv, poses.csv, robot.csv, stats.txt, latency.csv, cycles.csv).
+// Each --set is one more arm beside the defaults; keys: FilterConfig fields (fresh_age_ms,
+// horizon_ms, damping_ms, move_jerk_noise, quiet_accel_noise, timing_noise_ms, gate,
+// max_age_ms) and lead_ms (rsisink lead-time). --keep writes each arm's robot.csv and cycle log
+// under DIR/<run>-<arm>/.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cell_report.h"
+#include "core/kuka_rotation.h"
+#include "core/pose_csv.h"
+#include "core/pose_eigen.h"
+#include "core/wire.h"
+#include "filter/pose_filter.h"
+#include "robot/answerer.h"
+#include "robot/guidance.h"
+#include "robot/registration.h"
+#include "rsi/krc4_sim.h"
+#include "rsi/robot_model.h"
+
+namespace {
+
+struct Arm {
+  std::string name = "defaults";
+  sg::FilterConfig filter;
+  double lead_ms = -1;           // -1: the robot model's follow delay, as rsisink's default
+  bool one_cycle_short = false;  // the query of rsisink before 2026-12-21 (one_cycle_short=1)
+  double ahead_ms(double cycle_ms, double lead) const {
+    return sg::RsiAnswerer::PoseAheadMs(cycle_ms, lead) - (one_cycle_short ? cycle_ms : 0);
+  }
+};
+
+bool SetKey(Arm* arm, const std::string& key, double v) {
+  sg::FilterConfig& c = arm->filter;
+  static const std::map<std::string, double sg::FilterConfig::*> fields = {
+      {"fresh_age_ms", &sg::FilterConfig::fresh_age_ms},
+      {"horizon_ms", &sg::FilterConfig::horizon_ms},
+      {"damping_ms", &sg::FilterConfig::damping_ms},
+      {"move_jerk_noise", &sg::FilterConfig::move_jerk_noise},
+      {"quiet_accel_noise", &sg::FilterConfig::quiet_accel_noise},
+      {"timing_noise_ms", &sg::FilterConfig::timing_noise_ms},
+      {"gate", &sg::FilterConfig::gate},
+      {"max_age_ms", &sg::FilterConfig::max_age_ms},
+  };
+  if (key == "lead_ms") {
+    arm->lead_ms = v;
+    return true;
+  }
+  if (key == "one_cycle_short") {
+    arm->one_cycle_short = v != 0;
+    return true;
+  }
+  auto it = fields.find(key);
+  if (it == fields.end()) return false;
+  c.*(it->second) = v;
+  return true;
+}
+
+struct Measurement {
+  sg::MarkerPose pose;
+  int64_t arrival_mono_ns;
+};
+
+struct Run {
+  std::string dir;
+  int64_t base_ns = 0;                    // pipeline base time: PTS + base = CLOCK_MONOTONIC
+  std::vector<Measurement> measurements;  // in arrival order
+  std::vector<sg::PoseRow> cycles;        // krc4-sim's rows: ipoc, send.Engage, start pose
+  std::array<double, 6> start{};
+};
+
+std::string Extra(const sg::PoseRow& r, const char* key) {
+  auto it = r.extra.find(key);
+  return it == r.extra.end() ? std::string() : it->second;
+}
+
+double Num(const std::string& s) { return s.empty() ? NAN : std::strtod(s.c_str(), nullptr); }
+
+// Reads what the replay needs; throws std::runtime_error naming the file.
+Run ReadRun(const std::string& dir) {
+  Run run;
+  run.dir = dir;
+  {
+    std::ifstream in(dir + "/stats.txt");
+    std::string line;
+    while (std::getline(in, line))
+      if (line.rfind("base_time_ns=", 0) == 0) run.base_ns = std::stoll(line.substr(13));
+    if (!run.base_ns) throw std::runtime_error(dir + "/stats.txt: no base_time_ns");
+  }
+  // CLOCK_REALTIME - CLOCK_MONOTONIC, from the truth (both clocks of one instant).
+  const std::vector<sg::PoseRow> truth = sg::ReadPoseCsv(dir + "/truth.csv");
+  if (truth.empty()) throw std::runtime_error(dir + "/truth.csv: empty");
+  const int64_t real_minus_mono = int64_t(truth[0].t_ns) - std::stoll(Extra(truth[0], "mono_ns"));
+  // When each pose's filtered state left posefilter (sg-run --latency "state,PTS,realtime").
+  std::map<uint64_t, int64_t> out_real;
+  {
+    std::ifstream in(dir + "/latency.csv");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("state,", 0) != 0) continue;
+      std::istringstream s(line.substr(6));
+      std::string pts, real;
+      if (std::getline(s, pts, ',') && std::getline(s, real, ','))
+        out_real.emplace(std::stoull(pts), std::stoll(real));
+    }
+  }
+  for (const sg::PoseRow& r : sg::ReadPoseCsv(dir + "/poses.csv")) {
+    Measurement m;
+    sg::MarkerPose& p = m.pose;
+    p.pts_ns = r.t_ns;
+    p.valid = r.valid;
+    p.sequence = std::strtoull(Extra(r, "sequence").c_str(), nullptr, 10);
+    p.flags = uint32_t(std::strtoul(Extra(r, "flags").c_str(), nullptr, 10));
+    p.position_mm = r.position_mm;
+    p.orientation = r.orientation;
+    p.residual_mm = Num(Extra(r, "residual_mm"));
+    p.reproj_px = Num(Extra(r, "reproj_px"));
+    const double sp = Num(Extra(r, "sigma_pos_mm")), sr = Num(Extra(r, "sigma_rot_deg"));
+    if (std::isfinite(sp) && std::isfinite(sr)) {
+      // RMS over the axes -> lateral s, depth 2.5 s: 3 sp^2 = (2 + 6.25) s^2.
+      // Depth 2.5x the lateral sigma (the rig's baseline against its distance): the replayed
+      // filter then follows posefilter's logged states closest (CheckFilter; isotropic noise
+      // made gated rejections the live filter never had).
+      const double k2 = 6.25;
+      const double lat2 = 3 * sp * sp / (2 + k2);
+      // Depth along the viewing ray (from the left camera; the baseline is small against it).
+      const Eigen::Vector3d u = sg::ToEigen(r.position_mm).normalized();
+      const Eigen::Matrix3d c =
+          lat2 * (Eigen::Matrix3d::Identity() - u * u.transpose()) + k2 * lat2 * u * u.transpose();
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) p.covariance[i * 6 + j] = c(i, j);
+      p.covariance[21] = p.covariance[28] = p.covariance[35] = sr * sr;
+    }
+    auto it = out_real.find(r.t_ns);
+    // Without a latency row: the median pose arrives ~2 ms after its pair's PTS.
+    m.arrival_mono_ns = it != out_real.end() ? it->second - real_minus_mono
+                                             : int64_t(r.t_ns) + run.base_ns + 2000000;
+    run.measurements.push_back(m);
+  }
+  std::stable_sort(run.measurements.begin(), run.measurements.end(),
+                   [](const Measurement& a, const Measurement& b) {
+                     return a.arrival_mono_ns < b.arrival_mono_ns;
+                   });
+  run.cycles = sg::ReadPoseCsv(dir + "/robot.csv");
+  if (run.cycles.empty()) throw std::runtime_error(dir + "/robot.csv: empty");
+  const char* cmd[6] = {"cmd_x", "cmd_y", "cmd_z", "cmd_a", "cmd_b", "cmd_c"};
+  for (int i = 0; i < 6; ++i) run.start[i] = Num(Extra(run.cycles[0], cmd[i]));
+  return run;
+}
+
+// The replay of one run with one arm; writes robot.csv and cycles.csv into out_dir.
+void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
+  sg::FilterConfig fc = arm.filter;
+  fc.frame_period_ms = 20;  // posefilter takes it from the caps: the rig's 50 fps
+  sg::PoseFilter filter(fc);
+  const sg::Registration reg = sg::LoadRegistration("data/virtual-cell/registration.yml");
+  sg::Guidance guidance(sg::LimiterParams(), reg);
+  guidance.ResetSession();
+  const double cycle_s = 0.004;
+  sg::RobotModel robot(sg::RobotModelParams(), cycle_s, run.start);
+  const double lead_ms =
+      arm.lead_ms >= 0 ? arm.lead_ms : 1e3 * sg::RobotFollowDelayS(sg::RobotModelParams(), cycle_s);
+
+  sg::PoseCsvWriter robot_csv(out_dir + "/robot.csv",
+                              {"cycle", "ipoc", "answer", "answer_us", "send.Engage"});
+  robot_csv.set_flush_every_row(false);
+  std::FILE* cyc = std::fopen((out_dir + "/cycles.csv").c_str(), "w");
+  if (!cyc) throw std::runtime_error(out_dir + "/cycles.csv: cannot create");
+  std::fprintf(cyc, "ipoc,mono_ns,state,limits\n");
+
+  size_t next = 0;
+  std::array<double, 6> command = run.start;
+  bool have_pose = false, engaged = false;
+  sg::BodyPose pose;
+  int64_t pose_ns = 0;
+  for (size_t k = 0; k < run.cycles.size(); ++k) {
+    const sg::PoseRow& row = run.cycles[k];
+    const std::string ipoc = Extra(row, "ipoc");
+    const int64_t now = std::stoll(ipoc) * 1000000;
+    const std::array<double, 6> actual = robot.Step(command);
+    const bool engage = Num(Extra(row, "send.Engage")) > 0.5;
+    if (engage && !engaged) guidance.Engage();
+    if (!engage && engaged) guidance.Disengage();
+    engaged = engage;
+    const sg::RKorr c = guidance.Step(now, cycle_s, have_pose ? &pose : nullptr, pose_ns,
+                                      sg::CorrectionMode::kAbsolute);
+    command = sg::Krc4Sim::ApplyCorrection(run.start, {c.x, c.y, c.z, c.a, c.b, c.c});
+
+    sg::PoseRow out;
+    out.t_ns = k * 4000000ull;
+    out.valid = true;
+    out.position_mm = {actual[0], actual[1], actual[2]};
+    out.orientation = sg::ToQuat(sg::QuaternionFromAbc({actual[3], actual[4], actual[5]}));
+    robot_csv.Write(out, {std::to_string(k), ipoc, "ok", "50", engage ? "1" : "0"});
+    std::fprintf(cyc, "%s,%lld,%s,%u\n", ipoc.c_str(), static_cast<long long>(now),
+                 sg::GuidanceStateName(guidance.state()), guidance.last_limits());
+
+    // After the answer, as rsisink: what has reached the filter by now, then the pose for the
+    // next telegram's due time plus the lead time.
+    for (; next < run.measurements.size() && run.measurements[next].arrival_mono_ns <= now; ++next)
+      filter.Update(run.measurements[next].pose,
+                    uint64_t(run.measurements[next].arrival_mono_ns - run.base_ns));
+    const int64_t rt_now = now - run.base_ns;
+    const sg::PoseState st =
+        filter.Query(uint64_t(rt_now + int64_t(arm.ahead_ms(cycle_s * 1e3, lead_ms) * 1e6)));
+    have_pose = sg::BodyPoseFromState(st, &pose);
+    const int64_t age =
+        int64_t(st.measurement_ns) <= rt_now ? rt_now - int64_t(st.measurement_ns) : 0;
+    pose_ns = now - age;
+  }
+  std::fclose(cyc);
+  if (!robot_csv.Flush()) throw std::runtime_error(robot_csv.error());
+}
+
+// How closely the replayed filter reproduces the live one: its state after each measurement
+// against posefilter's logged state (states.csv) for the same pose.
+void CheckFilter(const Run& run) {
+  std::map<uint64_t, sg::PoseRow> live;
+  for (sg::PoseRow& r : sg::ReadPoseCsv(run.dir + "/states.csv")) live.emplace(r.t_ns, r);
+  sg::FilterConfig fc;
+  fc.frame_period_ms = 20;
+  sg::PoseFilter filter(fc);
+  double dp2 = 0, dv2 = 0, dpmax = 0, dvmax = 0;
+  size_t n = 0;
+  for (const Measurement& m : run.measurements) {
+    const sg::PoseState st = filter.Update(m.pose, uint64_t(m.arrival_mono_ns - run.base_ns));
+    auto it = live.find(st.t_ns);
+    if (it == live.end() || !st.usable() || !it->second.valid) continue;
+    const Eigen::Vector3d dp = sg::ToEigen(st.position_mm) - sg::ToEigen(it->second.position_mm);
+    const Eigen::Vector3d v(Num(Extra(it->second, "vx")), Num(Extra(it->second, "vy")),
+                            Num(Extra(it->second, "vz")));
+    const double dv = (sg::ToEigen(st.velocity_mm_s) - v).norm();
+    dp2 += dp.squaredNorm();
+    dv2 += dv * dv;
+    dpmax = std::max(dpmax, dp.norm());
+    dvmax = std::max(dvmax, dv);
+    ++n;
+  }
+  std::printf(
+      "%s: replayed filter vs live states, %zu states: position RMS %.4f max %.4f mm, "
+      "velocity RMS %.2f max %.2f mm/s\n",
+      run.dir.c_str(), n, std::sqrt(dp2 / std::max<size_t>(n, 1)), dpmax,
+      std::sqrt(dv2 / std::max<size_t>(n, 1)), dvmax);
+}
+
+sg::CellReport Analyse(const std::string& run_dir, const std::string& robot_dir) {
+  sg::CellRunFiles f;
+  f.truth = run_dir + "/truth.csv";
+  f.poses = run_dir + "/poses.csv";
+  f.stats = run_dir + "/stats.txt";
+  f.latency = run_dir + "/latency.csv";
+  f.registration = "data/virtual-cell/registration.yml";
+  f.robot = robot_dir + "/robot.csv";
+  f.cycle_log = robot_dir + "/cycles.csv";
+  return sg::AnalyseCellRun(f);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<Arm> arms(1);
+  std::vector<std::string> dirs;
+  std::string keep;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--set" && i + 1 < argc) {
+      Arm arm;
+      arm.name = argv[++i];
+      std::istringstream s(arm.name);
+      std::string kv;
+      while (s >> kv) {
+        const size_t eq = kv.find('=');
+        if (eq == std::string::npos ||
+            !SetKey(&arm, kv.substr(0, eq), std::strtod(kv.c_str() + eq + 1, nullptr))) {
+          std::fprintf(stderr, "loop_replay: bad setting '%s'\n", kv.c_str());
+          return 2;
+        }
+      }
+      arms.push_back(arm);
+    } else if (a == "--keep" && i + 1 < argc) {
+      keep = argv[++i];
+    } else if (!a.empty() && a[0] != '-') {
+      dirs.push_back(a);
+    } else {
+      std::fprintf(stderr,
+                   "usage: loop_replay [--set \"key=value ...\"]... [--keep DIR] RUN_DIR...\n");
+      return 2;
+    }
+  }
+  if (dirs.empty()) {
+    std::fprintf(stderr, "loop_replay: no run directory\n");
+    return 2;
+  }
+  std::vector<std::vector<sg::CellReport>> results(arms.size() + 1);
+  std::printf("following error at zero lag, RMS / max mm (best-fit lag ms), per run\n");
+  for (const std::string& dir : dirs) {
+    try {
+      const Run run = ReadRun(dir);
+      CheckFilter(run);
+      results[0].push_back(Analyse(dir, dir));
+      for (size_t a = 0; a < arms.size(); ++a) {
+        std::string out = keep.empty() ? std::string("/tmp") : keep;
+        out += "/replay-" + std::to_string(::getpid()) + "-" + std::to_string(a);
+        mkdir(out.c_str(), 0755);
+        Replay(run, arms[a], out);
+        results[a + 1].push_back(Analyse(dir, out));
+        if (keep.empty()) {
+          std::remove((out + "/robot.csv").c_str());
+          std::remove((out + "/cycles.csv").c_str());
+          rmdir(out.c_str());
+        }
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "loop_replay: %s: %s\n", dir.c_str(), e.what());
+      return 1;
+    }
+  }
+  for (size_t a = 0; a <= arms.size(); ++a) {
+    const char* name = a == 0 ? "live run" : arms[a - 1].name.c_str();
+    double rms = 0, mx = 0;
+    std::printf("  %-40s", name);
+    for (const sg::CellReport& r : results[a]) {
+      std::printf("  %5.2f / %5.2f (%+3.0f)", r.follow_zero_mm.rms, r.follow_zero_mm.max, r.lag_ms);
+      rms += r.follow_zero_mm.rms;
+      mx += r.follow_zero_mm.max;
+    }
+    const double n = double(results[a].size());
+    std::printf("   mean %5.2f / %5.2f\n", rms / n, mx / n);
+  }
+  return 0;
+}
