@@ -17,10 +17,15 @@ struct FilterConfig {
   // --- Status and prediction (both models) ---
   double max_age_ms = 200;  // newest measurement older than this: stale (not usable)
   // Up to this age: fresh; beyond: predicted, extrapolation damped. It covers the normal
-  // latency, one frame and rsisink's lead time (the robot's dead time and drive lag, ~45 ms).
-  double fresh_age_ms = 100;
-  double horizon_ms = 150;  // extrapolation never reaches further than this past the measurement
-  double damping_ms = 20;   // velocity decay time constant beyond fresh_age (0: hold)
+  // latency (~15 ms), rsisink's two cycles and lead time (~52 ms; the pose age it queries is
+  // ~65 ms typical, ~100 ms at p99) and a dropout of three frames: at 100 ms / 150 / 20 a
+  // two-frame dropout already froze the target, the robot braked, then lunged when poses came
+  // back. bench/loop/loop_replay on four demo runs' poses, following error RMS / max mean:
+  // 2.04 / 10.3 mm at 100 / 150 / 20 (jerk noise 3000), 1.48 / 5.9 at 150 / 200 / 40, and
+  // 0.92 / 3.6 at 150 / 200 / 40 with jerk noise 1000.
+  double fresh_age_ms = 150;
+  double horizon_ms = 200;  // extrapolation never reaches further than this past the measurement
+  double damping_ms = 40;   // velocity decay time constant beyond fresh_age (0: hold)
 
   // --- Re-timing (ESKF): poses stamped on arrival are moved onto the camera's frame grid
   // before fusion (filter/frame_clock.h), so that transfer and scheduling jitter is not read as
@@ -45,11 +50,12 @@ struct FilterConfig {
   // quiet model: constant velocity driven by white acceleration (a hand held still);
   // moving model: constant acceleration driven by white jerk (a hand moving: starts and stops).
   double quiet_accel_noise = 0.01;  // mm/s^2/sqrt(Hz)
-  // 3000, not 10000: its velocity swung +-25 mm/s from pose to pose, which rsisink's lead time
+  // 1000, not 10000: its velocity swung +-25 mm/s from pose to pose, which rsisink's lead time
   // and the motion generator turned into 2-3 mm target jumps and 15-27 mm lunges (demo, four
   // runs each, following error RMS / max: 3.28 / 14.4 mm at 10000, 2.07 / 11.2 at 3000, 2.10 /
-  // 12.5 at 1000).
-  double move_jerk_noise = 3000;          // mm/s^3/sqrt(Hz)
+  // 12.5 at 1000, all at fresh-age 100). With fresh-age 150 the lower noise pays: replay of four
+  // runs 1.48 / 5.9 mm at 3000, 1.22 / 5.9 at 1500, 0.92 / 3.6 at 1000, 0.84 / 3.4 at 700.
+  double move_jerk_noise = 1000;          // mm/s^3/sqrt(Hz)
   double quiet_angular_noise = 0.05;      // deg/s^2/sqrt(Hz)
   double move_angular_jerk_noise = 1000;  // deg/s^3/sqrt(Hz)
   double mode_sojourn_ms = 20000;         // mean time in one model before a switch (IMM prior)

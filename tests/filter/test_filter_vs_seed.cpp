@@ -19,8 +19,10 @@ namespace {
 constexpr int64_t kMs = 1000000;
 constexpr int64_t kTick = 4 * kMs, kFrame = 20 * kMs;
 constexpr double kSeconds = 20;
-// Measured (deterministic): filter 0.619 mm / 0.198 deg RMS, the tuned seed 3.26 mm / 0.709 deg,
-// ratios 5.3x and 3.6x. Bounds: about 2x the filter's error, half the ratios.
+// Measured (deterministic): filter 0.866 mm / 0.247 deg RMS, the tuned seed 3.26 mm / 0.709 deg,
+// ratios 3.8x and 2.9x (jerk noise 1000; 0.62 mm at 10000, 0.46 at 3000: the lower noise trades
+// this open-loop figure for a steadier velocity, which the closed loop needs, see
+// filter_config.h). Bounds: about 1.5x the filter's error, the ratios' 2/3.
 constexpr double kPosBoundMm = 1.3, kRotBoundDeg = 0.4, kPosRatio = 2.5, kRotRatio = 1.8;
 
 struct Run {
