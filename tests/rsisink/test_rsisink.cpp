@@ -521,10 +521,19 @@ static GstPadQueryFunction harness_query = nullptr;
 static std::atomic<int> pose_at_count{0};
 static std::atomic<guint64> pose_at_last_rt{0};
 static std::atomic<int> pose_at_status{int(sg::PoseStatus::kPredicted)};
+// How far ahead of the sink's running time (when the query arrives) the largest request was.
+static GstElement* pose_at_sink = nullptr;
+static std::atomic<gint64> pose_at_max_ahead{G_MININT64};
 
 static gboolean AnswerPoseAt(GstPad* pad, GstObject* parent, GstQuery* query) {
   GstClockTime rt = 0;
   if (sg_pose_at_query_parse_request(query, &rt)) {
+    if (GstClock* clock = pose_at_sink ? gst_element_get_clock(pose_at_sink) : nullptr) {
+      const gint64 now =
+          gint64(gst_clock_get_time(clock)) - gint64(gst_element_get_base_time(pose_at_sink));
+      gst_object_unref(clock);
+      if (gint64(rt) - now > pose_at_max_ahead) pose_at_max_ahead = gint64(rt) - now;
+    }
     sg::PoseState st;
     st.t_ns = rt;
     st.measurement_ns = rt > 2000000 ? rt - 2000000 : 0;
@@ -567,6 +576,38 @@ GST_START_TEST(test_pose_at_query) {
 }
 GST_END_TEST;
 
+// The pose fetched after answering telegram k is commanded by the answer to telegram k+1, which
+// the controller applies with telegram k+2 (lib/rsi/robot_model.h's time line): the query asks
+// for two cycles plus lead-time after telegram k. (It asked one cycle short until 2026-12-21.)
+// Scheduling between the telegram's arrival and the query only makes a request look nearer, so
+// the largest one over many cycles is the intended instant, less at most a fraction of a ms.
+GST_START_TEST(test_pose_at_asks_for_when_the_next_answer_is_reached) {
+  GstHarness* h = NewSink(sg::kPoseStateCaps);
+  harness_query = GST_PAD_QUERYFUNC(h->srcpad);
+  gst_pad_set_query_function(h->srcpad, AnswerPoseAt);
+  gst_harness_use_systemclock(h);
+  pose_at_sink = h->element;
+  pose_at_max_ahead = G_MININT64;
+  const double lead_ms = 10;
+  g_object_set(h->element, "lead-time", lead_ms, NULL);
+  gst_harness_play(h);
+  LoopbackController c(Config(), BoundPort(h));
+  uint64_t ipoc = 0;
+  for (int i = 0; i < 50; ++i) {
+    Cycle(c, ipoc += 4);
+    g_usleep(4000);
+  }
+  const double ahead_ms = pose_at_max_ahead.load() * 1e-6, expected = 2 * 4 + lead_ms;
+  g_print("pose-at: largest request %.3f ms ahead of the running time (expected %.1f)\n", ahead_ms,
+          expected);
+  ck_assert_msg(ahead_ms > expected - 2 && ahead_ms <= expected + 0.5,
+                "pose-at asked %.3f ms ahead, not two cycles + lead-time = %.1f ms", ahead_ms,
+                expected);
+  pose_at_sink = nullptr;
+  gst_harness_teardown(h);
+}
+GST_END_TEST;
+
 static Suite* rsisink_suite(void) {
   Suite* s = suite_create("rsisink");
   TCase* tc = tcase_create("general");
@@ -582,6 +623,7 @@ static Suite* rsisink_suite(void) {
   tcase_add_test(tc, test_clear_errors);
   tcase_add_test(tc, test_new_session_restarts_at_zero);
   tcase_add_test(tc, test_pose_at_query);
+  tcase_add_test(tc, test_pose_at_asks_for_when_the_next_answer_is_reached);
   return s;
 }
 
