@@ -7,13 +7,13 @@
 // no two of its runs see the same frames.
 //
 // What the replay leaves out: rendering and vision (it reuses their output), the host's timing
-// (no late answers: every cycle is answered on time), the pose covariance's off-diagonal terms
-// (the pose log keeps only its 1-sigma figures; depth gets 2.5x the lateral sigma, along the
-// viewing ray), POSCORR's clamp (rsisink's own limits are inside it). So the replay is close to
-// the live run, not equal: on the run it checks (CheckFilter, printed first) its filter states
-// differ from posefilter's logged ones by ~0.08 mm / 7 mm/s RMS, and its following error by a
-// few tenths of a mm RMS. Compare settings with each other in one replay, not with the live
-// figure.
+// (no late answers: every cycle is answered on time), POSCORR's clamp (rsisink's own limits are
+// inside it). Logs written before the pose log's "covariance" column (2026-12-21) have only its
+// 1-sigma figures; then depth gets 2.5x the lateral sigma along the viewing ray, and the filter
+// states differ from posefilter's logged ones by ~0.06 mm / 2 mm/s RMS (up to 1 mm / 30 mm/s),
+// enough to move the following error's max by several mm. CheckFilter prints that difference
+// for each run first; compare settings with each other in one replay, and trust the live
+// figure only where the difference is small.
 //
 //   loop_replay [--set "key=value ..."]... [--keep DIR] RUN_DIR...
 // RUN_DIR: a demo's OUT (truth.csv, poses.csv, robot.csv, stats.txt, latency.csv, cycles.csv).
@@ -41,6 +41,7 @@
 #include "core/pose_eigen.h"
 #include "core/wire.h"
 #include "filter/pose_filter.h"
+#include "filter/pose_log.h"
 #include "robot/answerer.h"
 #include "robot/guidance.h"
 #include "robot/registration.h"
@@ -94,6 +95,7 @@ struct Run {
   std::string dir;
   int64_t base_ns = 0;                    // pipeline base time: PTS + base = CLOCK_MONOTONIC
   std::vector<Measurement> measurements;  // in arrival order
+  size_t exact_covariance = 0;            // poses whose log row held the whole covariance
   std::vector<sg::PoseRow> cycles;        // krc4-sim's rows: ipoc, send.Engage, start pose
   std::array<double, 6> start{};
 };
@@ -145,14 +147,13 @@ Run ReadRun(const std::string& dir) {
     p.residual_mm = Num(Extra(r, "residual_mm"));
     p.reproj_px = Num(Extra(r, "reproj_px"));
     const double sp = Num(Extra(r, "sigma_pos_mm")), sr = Num(Extra(r, "sigma_rot_deg"));
-    if (std::isfinite(sp) && std::isfinite(sr)) {
-      // RMS over the axes -> lateral s, depth 2.5 s: 3 sp^2 = (2 + 6.25) s^2.
-      // Depth 2.5x the lateral sigma (the rig's baseline against its distance): the replayed
-      // filter then follows posefilter's logged states closest (CheckFilter; isotropic noise
-      // made gated rejections the live filter never had).
+    if (sg::ParseCovariance(Extra(r, "covariance"), &p.covariance)) {
+      ++run.exact_covariance;
+    } else if (std::isfinite(sp) && std::isfinite(sr)) {
+      // A log from before the covariance column: RMS over the axes -> lateral s, depth 2.5 s
+      // along the viewing ray (the rig's baseline against its distance): 3 sp^2 = (2 + 6.25) s^2.
       const double k2 = 6.25;
       const double lat2 = 3 * sp * sp / (2 + k2);
-      // Depth along the viewing ray (from the left camera; the baseline is small against it).
       const Eigen::Vector3d u = sg::ToEigen(r.position_mm).normalized();
       const Eigen::Matrix3d c =
           lat2 * (Eigen::Matrix3d::Identity() - u * u.transpose()) + k2 * lat2 * u * u.transpose();
@@ -267,9 +268,10 @@ void CheckFilter(const Run& run) {
   }
   std::printf(
       "%s: replayed filter vs live states, %zu states: position RMS %.4f max %.4f mm, "
-      "velocity RMS %.2f max %.2f mm/s\n",
+      "velocity RMS %.2f max %.2f mm/s (%zu of %zu poses with their whole covariance)\n",
       run.dir.c_str(), n, std::sqrt(dp2 / std::max<size_t>(n, 1)), dpmax,
-      std::sqrt(dv2 / std::max<size_t>(n, 1)), dvmax);
+      std::sqrt(dv2 / std::max<size_t>(n, 1)), dvmax, run.exact_covariance,
+      run.measurements.size());
 }
 
 sg::CellReport Analyse(const std::string& run_dir, const std::string& robot_dir) {

@@ -2,6 +2,8 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace sg {
 namespace {
@@ -20,11 +22,43 @@ std::string Sigma(const std::array<double, 36>& c, int first) {
 
 }  // namespace
 
+std::string FormatCovariance(const std::array<double, 36>& c) {
+  bool any = false;
+  for (double v : c) any = any || v != 0;
+  if (!any) return std::string();
+  std::string out;
+  char buf[32];
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) {
+      const int n = std::snprintf(buf, sizeof buf, "%s%.6g", out.empty() ? "" : " ", c[i * 6 + j]);
+      out.append(buf, n > 0 ? size_t(n) : 0);
+    }
+  return out;
+}
+
+bool ParseCovariance(const std::string& text, std::array<double, 36>* c) {
+  std::array<double, 36> m{};
+  const char* p = text.c_str();
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) {
+      char* end = nullptr;
+      const double v = std::strtod(p, &end);
+      if (end == p || !std::isfinite(v)) return false;
+      m[i * 6 + j] = m[j * 6 + i] = v;
+      p = end;
+    }
+  while (*p == ' ') ++p;
+  if (*p) return false;
+  *c = m;
+  return true;
+}
+
 const std::vector<std::string>& PoseLog::ExtraColumns() {
   static const std::vector<std::string> cols = {
       "kind",        "sequence",  "status", "flags",        "measurement_ns",
       "residual_mm", "reproj_px", "vx",     "vy",           "vz",
-      "wx",          "wy",        "wz",     "sigma_pos_mm", "sigma_rot_deg"};
+      "wx",          "wy",        "wz",     "sigma_pos_mm", "sigma_rot_deg",
+      "covariance"};
   return cols;
 }
 
@@ -50,7 +84,8 @@ bool PoseLog::Write(const MarkerPose& m) {
                                           "",
                                           "",
                                           Sigma(m.covariance, 0),
-                                          Sigma(m.covariance, 3)};
+                                          Sigma(m.covariance, 3),
+                                          FormatCovariance(m.covariance)};
   std::lock_guard<std::mutex> lock(mu_);
   return writer_.Write(row, extra);
 }
@@ -75,7 +110,8 @@ bool PoseLog::Write(const PoseState& s, const char* kind) {
                                           Num(s.angular_velocity_deg_s.y),
                                           Num(s.angular_velocity_deg_s.z),
                                           Sigma(s.covariance, 0),
-                                          Sigma(s.covariance, 3)};
+                                          Sigma(s.covariance, 3),
+                                          FormatCovariance(s.covariance)};
   std::lock_guard<std::mutex> lock(mu_);
   return writer_.Write(row, extra);
 }

@@ -3,6 +3,7 @@
 // the streaming thread and posesink's query thread write rows into the same file.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -12,6 +13,13 @@
 #include "core/wire.h"
 
 namespace sg {
+
+// The "covariance" column: the 21 values of the 6x6 covariance's upper triangle, row by row
+// ([x y z] mm^2, [rx ry rz] deg^2, as wire.h), space-separated, %.6g; "" when it is all zero.
+// With it a log replays through the filter as it ran (bench/loop/loop_replay).
+std::string FormatCovariance(const std::array<double, 36>& c);
+// The inverse; false (and *c untouched) unless the text holds exactly 21 finite numbers.
+bool ParseCovariance(const std::string& text, std::array<double, 36>* c);
 
 class PoseLog {
  public:

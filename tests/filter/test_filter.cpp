@@ -1,6 +1,8 @@
 // Filter math (lib/filter): convergence, lag, angle wraps, outliers, re-init, staleness, const
 // prediction, late measurements, the seed baseline's documented behaviour, the seqlock, the
 // re-timing of arrival stamps onto the frame grid.
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -11,6 +13,7 @@
 #include "filter/eskf.h"
 #include "filter/frame_clock.h"
 #include "filter/pose_filter.h"
+#include "filter/pose_log.h"
 #include "filter/seed_filter.h"
 #include "filter/seqlock.h"
 #include "sgtest.h"
@@ -528,6 +531,43 @@ GST_START_TEST(test_dejitter_velocity) {
 }
 GST_END_TEST;
 
+// The pose log keeps the whole covariance, so that a run's poses replay through the filter as
+// they ran (bench/loop/loop_replay): it reads back to %.6g, symmetric; malformed text is refused.
+GST_START_TEST(test_pose_log_keeps_the_covariance) {
+  std::array<double, 36> c{};
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) c[i * 6 + j] = i == j ? 1e-3 * (i + 1) : 1e-5 * (i + j + 1);
+  ck_assert(sg::FormatCovariance(std::array<double, 36>{}).empty());
+  const std::string text = sg::FormatCovariance(c);
+  std::array<double, 36> back{};
+  ck_assert_msg(sg::ParseCovariance(text, &back), "'%s' does not parse", text.c_str());
+  for (int k = 0; k < 36; ++k) ck_assert(std::fabs(back[k] - c[k]) <= 1e-6 * std::fabs(c[k]));
+  const std::array<double, 36> kept = back;
+  for (const char *bad : {"", "1 2 3", "nan 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0",
+                          "1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1 7", "1 x"}) {
+    ck_assert_msg(!sg::ParseCovariance(bad, &back), "'%s' parsed", bad);
+    ck_assert(back == kept);
+  }
+  // Through a pose log file and the pose CSV reader.
+  char path[] = "/tmp/sg-pose-log-XXXXXX";
+  const int fd = mkstemp(path);
+  ck_assert_int_ge(fd, 0);
+  close(fd);
+  {
+    sg::PoseLog log(path);
+    sg::MarkerPose m;
+    m.valid = true;
+    m.covariance = c;
+    ck_assert(log.Write(m));
+  }
+  const std::vector<sg::PoseRow> rows = sg::ReadPoseCsv(path);
+  unlink(path);
+  ck_assert_uint_eq(rows.size(), 1);
+  ck_assert(sg::ParseCovariance(rows[0].extra.at("covariance"), &back));
+  ck_assert(std::fabs(back[1] - c[1]) <= 1e-6 * c[1]);
+}
+GST_END_TEST;
+
 static Suite *filter_suite(void) {
   Suite *s = suite_create("filter");
   TCase *tc = tcase_create("general");
@@ -545,6 +585,7 @@ static Suite *filter_suite(void) {
   tcase_add_test(tc, test_concurrent_queries);
   tcase_add_test(tc, test_frame_clock_envelope);
   tcase_add_test(tc, test_dejitter_velocity);
+  tcase_add_test(tc, test_pose_log_keeps_the_covariance);
   return s;
 }
 
