@@ -42,11 +42,9 @@
 #include "core/wire.h"
 #include "filter/pose_filter.h"
 #include "filter/pose_log.h"
-#include "robot/answerer.h"
 #include "robot/guidance.h"
 #include "robot/registration.h"
-#include "rsi/krc4_sim.h"
-#include "rsi/robot_model.h"
+#include "rsi/loop_sim.h"
 
 namespace {
 
@@ -55,9 +53,6 @@ struct Arm {
   sg::FilterConfig filter;
   double lead_ms = -1;           // -1: the robot model's follow delay, as rsisink's default
   bool one_cycle_short = false;  // the query of rsisink before 2026-12-21 (one_cycle_short=1)
-  double ahead_ms(double cycle_ms, double lead) const {
-    return sg::RsiAnswerer::PoseAheadMs(cycle_ms, lead) - (one_cycle_short ? cycle_ms : 0);
-  }
 };
 
 bool SetKey(Arm* arm, const std::string& key, double v) {
@@ -180,16 +175,21 @@ Run ReadRun(const std::string& dir) {
 
 // The replay of one run with one arm; writes robot.csv and cycles.csv into out_dir.
 void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
-  sg::FilterConfig fc = arm.filter;
-  fc.frame_period_ms = 20;  // posefilter takes it from the caps: the rig's 50 fps
-  sg::PoseFilter filter(fc);
-  const sg::Registration reg = sg::LoadRegistration("data/virtual-cell/registration.yml");
-  sg::Guidance guidance(sg::LimiterParams(), reg);
-  guidance.ResetSession();
-  const double cycle_s = 0.004;
-  sg::RobotModel robot(sg::RobotModelParams(), cycle_s, run.start);
-  const double lead_ms =
-      arm.lead_ms >= 0 ? arm.lead_ms : 1e3 * sg::RobotFollowDelayS(sg::RobotModelParams(), cycle_s);
+  sg::LoopSimInput in;
+  in.base_ns = run.base_ns;
+  in.start = run.start;
+  for (const Measurement& m : run.measurements)
+    in.measurements.push_back({m.pose, m.arrival_mono_ns});
+  for (const sg::PoseRow& row : run.cycles)
+    in.cycles.push_back(
+        {std::stoll(Extra(row, "ipoc")) * 1000000, Num(Extra(row, "send.Engage")) > 0.5});
+  sg::LoopSimSettings set;
+  set.filter = arm.filter;
+  set.filter.frame_period_ms = 20;  // posefilter takes it from the caps: the rig's 50 fps
+  set.registration = sg::LoadRegistration("data/virtual-cell/registration.yml");
+  set.lead_ms = arm.lead_ms;
+  set.ahead_correction_ms = arm.one_cycle_short ? -set.cycle_ms : 0;
+  const std::vector<sg::LoopSimCycle> sim = sg::SimulateLoop(in, set);
 
   sg::PoseCsvWriter robot_csv(out_dir + "/robot.csv",
                               {"cycle", "ipoc", "answer", "answer_us", "send.Engage"});
@@ -197,46 +197,17 @@ void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
   std::FILE* cyc = std::fopen((out_dir + "/cycles.csv").c_str(), "w");
   if (!cyc) throw std::runtime_error(out_dir + "/cycles.csv: cannot create");
   std::fprintf(cyc, "ipoc,mono_ns,state,limits\n");
-
-  size_t next = 0;
-  std::array<double, 6> command = run.start;
-  bool have_pose = false, engaged = false;
-  sg::BodyPose pose;
-  int64_t pose_ns = 0;
-  for (size_t k = 0; k < run.cycles.size(); ++k) {
-    const sg::PoseRow& row = run.cycles[k];
-    const std::string ipoc = Extra(row, "ipoc");
-    const int64_t now = std::stoll(ipoc) * 1000000;
-    const std::array<double, 6> actual = robot.Step(command);
-    const bool engage = Num(Extra(row, "send.Engage")) > 0.5;
-    if (engage && !engaged) guidance.Engage();
-    if (!engage && engaged) guidance.Disengage();
-    engaged = engage;
-    const sg::RKorr c = guidance.Step(now, cycle_s, have_pose ? &pose : nullptr, pose_ns,
-                                      sg::CorrectionMode::kAbsolute);
-    command = sg::Krc4Sim::ApplyCorrection(run.start, {c.x, c.y, c.z, c.a, c.b, c.c});
-
+  for (size_t k = 0; k < sim.size(); ++k) {
+    const std::array<double, 6>& a = sim[k].actual;
     sg::PoseRow out;
     out.t_ns = k * 4000000ull;
     out.valid = true;
-    out.position_mm = {actual[0], actual[1], actual[2]};
-    out.orientation = sg::ToQuat(sg::QuaternionFromAbc({actual[3], actual[4], actual[5]}));
-    robot_csv.Write(out, {std::to_string(k), ipoc, "ok", "50", engage ? "1" : "0"});
-    std::fprintf(cyc, "%s,%lld,%s,%u\n", ipoc.c_str(), static_cast<long long>(now),
-                 sg::GuidanceStateName(guidance.state()), guidance.last_limits());
-
-    // After the answer, as rsisink: what has reached the filter by now, then the pose for the
-    // next telegram's due time plus the lead time.
-    for (; next < run.measurements.size() && run.measurements[next].arrival_mono_ns <= now; ++next)
-      filter.Update(run.measurements[next].pose,
-                    uint64_t(run.measurements[next].arrival_mono_ns - run.base_ns));
-    const int64_t rt_now = now - run.base_ns;
-    const sg::PoseState st =
-        filter.Query(uint64_t(rt_now + int64_t(arm.ahead_ms(cycle_s * 1e3, lead_ms) * 1e6)));
-    have_pose = sg::BodyPoseFromState(st, &pose);
-    const int64_t age =
-        int64_t(st.measurement_ns) <= rt_now ? rt_now - int64_t(st.measurement_ns) : 0;
-    pose_ns = now - age;
+    out.position_mm = {a[0], a[1], a[2]};
+    out.orientation = sg::ToQuat(sg::QuaternionFromAbc({a[3], a[4], a[5]}));
+    const std::string ipoc = Extra(run.cycles[k], "ipoc");
+    robot_csv.Write(out, {std::to_string(k), ipoc, "ok", "50", in.cycles[k].engage ? "1" : "0"});
+    std::fprintf(cyc, "%s,%lld,%s,%u\n", ipoc.c_str(), static_cast<long long>(in.cycles[k].t_ns),
+                 sg::GuidanceStateName(sim[k].state), sim[k].limits);
   }
   std::fclose(cyc);
   if (!robot_csv.Flush()) throw std::runtime_error(robot_csv.error());
