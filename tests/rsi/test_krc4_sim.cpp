@@ -678,11 +678,13 @@ GST_START_TEST(test_precision) {
   Run over =
       RunSim(sensor.port(), {"--cycles", "20", "--context", dir + "/c.rsix", "--precision", "5"});
   ck_assert_int_eq(over.num("precision"), 5);
-  // Timeout 7 from the context: a silent sensor stops the run after 7 late cycles.
+  // Timeout 7 from the context: a silent sensor stops the run after 7 late cycles (cycles this
+  // host itself sent behind time are late but not the sensor's: a suite run read 8 late, 1 of
+  // them late_host, under 16 % hypervisor steal).
   Responder silent([](const sg::RsiTelegram &, size_t) { return std::nullopt; });
   Run t7 = RunSim(silent.port(), {"--cycles", "100", "--context", dir + "/c.rsix"});
   ck_assert_int_eq(t7.status, 2);
-  ck_assert_int_eq(t7.num("late"), 7);
+  ck_assert_int_eq(t7.num("late") - t7.num("late_host"), 7);
   std::ofstream(dir + "/none.rsix") << "<RsiContext><RsiObjects/></RsiContext>\n";
   Run none = RunSim(sensor.port(), {"--cycles", "5", "--context", dir + "/none.rsix"}, false);
   ck_assert_int_eq(none.status, 1);
