@@ -29,7 +29,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -81,18 +80,13 @@ bool SetKey(Arm* arm, const std::string& key, double v) {
   return true;
 }
 
-struct Measurement {
-  sg::MarkerPose pose;
-  int64_t arrival_mono_ns;
-};
-
 struct Run {
   std::string dir;
-  int64_t base_ns = 0;                    // pipeline base time: PTS + base = CLOCK_MONOTONIC
-  std::vector<Measurement> measurements;  // in arrival order
-  size_t exact_covariance = 0;            // poses whose log row held the whole covariance
-  std::vector<sg::PoseRow> cycles;        // krc4-sim's rows: ipoc, send.Engage, start pose
-  std::array<double, 6> start{};
+  // Poses on CLOCK_MONOTONIC (arrival_ns) in arrival order, base_ns = sg-run's base_time_ns,
+  // the cycles and start pose from krc4-sim's rows.
+  sg::LoopSimInput in;
+  size_t exact_covariance = 0;      // poses whose log row held the whole covariance
+  std::vector<sg::PoseRow> cycles;  // krc4-sim's rows (their IPOC text for the output files)
 };
 
 std::string Extra(const sg::PoseRow& r, const char* key) {
@@ -107,11 +101,10 @@ Run ReadRun(const std::string& dir) {
   Run run;
   run.dir = dir;
   {
-    std::ifstream in(dir + "/stats.txt");
-    std::string line;
-    while (std::getline(in, line))
-      if (line.rfind("base_time_ns=", 0) == 0) run.base_ns = std::stoll(line.substr(13));
-    if (!run.base_ns) throw std::runtime_error(dir + "/stats.txt: no base_time_ns");
+    const auto stats = sg::ReadKeyValues(dir + "/stats.txt");
+    auto it = stats.find("base_time_ns");
+    if (it == stats.end()) throw std::runtime_error(dir + "/stats.txt: no base_time_ns");
+    run.in.base_ns = std::stoll(it->second);
   }
   // CLOCK_REALTIME - CLOCK_MONOTONIC, from the truth (both clocks of one instant).
   const std::vector<sg::PoseRow> truth = sg::ReadPoseCsv(dir + "/truth.csv");
@@ -119,19 +112,12 @@ Run ReadRun(const std::string& dir) {
   const int64_t real_minus_mono = int64_t(truth[0].t_ns) - std::stoll(Extra(truth[0], "mono_ns"));
   // When each pose's filtered state left posefilter (sg-run --latency "state,PTS,realtime").
   std::map<uint64_t, int64_t> out_real;
-  {
-    std::ifstream in(dir + "/latency.csv");
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.rfind("state,", 0) != 0) continue;
-      std::istringstream s(line.substr(6));
-      std::string pts, real;
-      if (std::getline(s, pts, ',') && std::getline(s, real, ','))
-        out_real.emplace(std::stoull(pts), std::stoll(real));
-    }
-  }
+  sg::ForEachLatencyRow(dir + "/latency.csv",
+                        [&](const std::string& kind, const std::vector<long long>& v) {
+                          if (kind == "state") out_real.emplace(uint64_t(v[0]), int64_t(v[1]));
+                        });
   for (const sg::PoseRow& r : sg::ReadPoseCsv(dir + "/poses.csv")) {
-    Measurement m;
+    sg::LoopSimInput::Measurement m;
     sg::MarkerPose& p = m.pose;
     p.pts_ns = r.t_ns;
     p.valid = r.valid;
@@ -158,31 +144,28 @@ Run ReadRun(const std::string& dir) {
     }
     auto it = out_real.find(r.t_ns);
     // Without a latency row: the median pose arrives ~2 ms after its pair's PTS.
-    m.arrival_mono_ns = it != out_real.end() ? it->second - real_minus_mono
-                                             : int64_t(r.t_ns) + run.base_ns + 2000000;
-    run.measurements.push_back(m);
+    m.arrival_ns = it != out_real.end() ? it->second - real_minus_mono
+                                        : int64_t(r.t_ns) + run.in.base_ns + 2000000;
+    run.in.measurements.push_back(m);
   }
-  std::stable_sort(run.measurements.begin(), run.measurements.end(),
-                   [](const Measurement& a, const Measurement& b) {
-                     return a.arrival_mono_ns < b.arrival_mono_ns;
-                   });
+  std::stable_sort(
+      run.in.measurements.begin(), run.in.measurements.end(),
+      [](const sg::LoopSimInput::Measurement& a, const sg::LoopSimInput::Measurement& b) {
+        return a.arrival_ns < b.arrival_ns;
+      });
   run.cycles = sg::ReadPoseCsv(dir + "/robot.csv");
   if (run.cycles.empty()) throw std::runtime_error(dir + "/robot.csv: empty");
   const char* cmd[6] = {"cmd_x", "cmd_y", "cmd_z", "cmd_a", "cmd_b", "cmd_c"};
-  for (int i = 0; i < 6; ++i) run.start[i] = Num(Extra(run.cycles[0], cmd[i]));
+  for (int i = 0; i < 6; ++i) run.in.start[i] = Num(Extra(run.cycles[0], cmd[i]));
+  for (const sg::PoseRow& row : run.cycles)
+    run.in.cycles.push_back(
+        {std::stoll(Extra(row, "ipoc")) * 1000000, Num(Extra(row, "send.Engage")) > 0.5});
   return run;
 }
 
 // The replay of one run with one arm; writes robot.csv and cycles.csv into out_dir.
 void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
-  sg::LoopSimInput in;
-  in.base_ns = run.base_ns;
-  in.start = run.start;
-  for (const Measurement& m : run.measurements)
-    in.measurements.push_back({m.pose, m.arrival_mono_ns});
-  for (const sg::PoseRow& row : run.cycles)
-    in.cycles.push_back(
-        {std::stoll(Extra(row, "ipoc")) * 1000000, Num(Extra(row, "send.Engage")) > 0.5});
+  const sg::LoopSimInput& in = run.in;
   sg::LoopSimSettings set;
   set.filter = arm.filter;
   set.filter.frame_period_ms = 20;  // posefilter takes it from the caps: the rig's 50 fps
@@ -223,8 +206,8 @@ void CheckFilter(const Run& run) {
   sg::PoseFilter filter(fc);
   double dp2 = 0, dv2 = 0, dpmax = 0, dvmax = 0;
   size_t n = 0;
-  for (const Measurement& m : run.measurements) {
-    const sg::PoseState st = filter.Update(m.pose, uint64_t(m.arrival_mono_ns - run.base_ns));
+  for (const sg::LoopSimInput::Measurement& m : run.in.measurements) {
+    const sg::PoseState st = filter.Update(m.pose, uint64_t(m.arrival_ns - run.in.base_ns));
     auto it = live.find(st.t_ns);
     if (it == live.end() || !st.usable() || !it->second.valid) continue;
     const Eigen::Vector3d dp = sg::ToEigen(st.position_mm) - sg::ToEigen(it->second.position_mm);
@@ -242,7 +225,7 @@ void CheckFilter(const Run& run) {
       "velocity RMS %.2f max %.2f mm/s (%zu of %zu poses with their whole covariance)\n",
       run.dir.c_str(), n, std::sqrt(dp2 / std::max<size_t>(n, 1)), dpmax,
       std::sqrt(dv2 / std::max<size_t>(n, 1)), dvmax, run.exact_covariance,
-      run.measurements.size());
+      run.in.measurements.size());
 }
 
 sg::CellReport Analyse(const std::string& run_dir, const std::string& robot_dir) {

@@ -22,7 +22,6 @@
 #include "robot/registration.h"
 
 namespace sg {
-namespace {
 
 std::map<std::string, std::string> ReadKeyValues(const std::string& path) {
   std::map<std::string, std::string> m;
@@ -34,6 +33,32 @@ std::map<std::string, std::string> ReadKeyValues(const std::string& path) {
   }
   return m;
 }
+
+void ForEachLatencyRow(
+    const std::string& path,
+    const std::function<void(const std::string&, const std::vector<long long>&)>& fn) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open latency file " + path);
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    std::stringstream ss(line);
+    std::string kind, f;
+    std::vector<long long> v;
+    std::getline(ss, kind, ',');
+    try {
+      while (std::getline(ss, f, ',')) v.push_back(std::stoll(f));
+    } catch (const std::exception&) {
+      v.clear();
+    }
+    const bool ok = (kind == "frame" && v.size() == 4) ||
+                    ((kind == "state" || kind == "answer") && v.size() == 2);
+    if (!ok)
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": not a latency row: " + line);
+    fn(kind, v);
+  }
+}
+
+namespace {
 
 int64_t ToInt(const std::string& s, const std::string& what) {
   char* end = nullptr;
@@ -74,32 +99,6 @@ struct Truth {
     return (tq - t[i - 1] < t[i] - tq) ? i - 1 : i;
   }
 };
-
-// sg-run --latency rows: frame,CAMERA,PTS,EXPOSURE,ARRIVAL / state,PTS,PUSHED /
-// answer,PTS,ANSWERED. Throws on a row that is none of these.
-void ForEachLatencyRow(
-    const std::string& path,
-    const std::function<void(const std::string&, const std::vector<long long>&)>& fn) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open latency file " + path);
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    std::stringstream ss(line);
-    std::string kind, f;
-    std::vector<long long> v;
-    std::getline(ss, kind, ',');
-    try {
-      while (std::getline(ss, f, ',')) v.push_back(std::stoll(f));
-    } catch (const std::exception&) {
-      v.clear();
-    }
-    const bool ok = (kind == "frame" && v.size() == 4) ||
-                    ((kind == "state" || kind == "answer") && v.size() == 2);
-    if (!ok)
-      throw std::runtime_error(path + ":" + std::to_string(n) + ": not a latency row: " + line);
-    fn(kind, v);
-  }
-}
 
 // A CSV with a header line: calls fn with the named columns of each row, in `columns` order.
 // Throws naming the file if it cannot be read or lacks a column.

@@ -11,6 +11,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -90,6 +91,14 @@ struct CellReport {
   double hold_speed_mm_s = -1;        // robot speed over the last 200 ms of the hidden window
   std::vector<std::string> notes;     // what could not be computed, and why
 };
+
+// NAME=VALUE lines (sg-run --stats); throws std::runtime_error if the file cannot be read.
+std::map<std::string, std::string> ReadKeyValues(const std::string& path);
+// sg-run --latency rows: frame,CAMERA,PTS,EXPOSURE,ARRIVAL / state,PTS,PUSHED /
+// answer,PTS,ANSWERED, each with its numbers. Throws on a row that is none of these.
+void ForEachLatencyRow(
+    const std::string& path,
+    const std::function<void(const std::string&, const std::vector<long long>&)>& fn);
 
 // Throws std::runtime_error naming a file that is missing or malformed.
 CellReport AnalyseCellRun(const CellRunFiles& files);
