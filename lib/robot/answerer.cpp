@@ -119,9 +119,9 @@ void RsiAnswerer::SetEngaged(bool engaged) {
   stats_.state = guidance_.state();
 }
 
-double RsiAnswerer::EffectiveLeadMs(double cycle_ms) const {
-  const double ms = lead_time();
-  return ms >= 0 ? ms : 1e3 * RobotFollowDelayS(RobotModelParams(), cycle_ms * 1e-3);
+double RsiAnswerer::ResolveLeadMs(double setting_ms, double cycle_ms) {
+  return setting_ms >= 0 ? setting_ms
+                         : 1e3 * RobotFollowDelayS(RobotModelParams(), cycle_ms * 1e-3);
 }
 
 bool RsiAnswerer::engaged() const {

@@ -132,7 +132,9 @@ class RsiAnswerer {
   void SetLeadTime(double ms) { lead_ms_.store(ms, std::memory_order_relaxed); }
   double lead_time() const { return lead_ms_.load(std::memory_order_relaxed); }
   // The lead time in use at a cycle of cycle_ms (resolves the automatic value).
-  double EffectiveLeadMs(double cycle_ms) const;
+  double EffectiveLeadMs(double cycle_ms) const { return ResolveLeadMs(lead_time(), cycle_ms); }
+  // A lead-time setting resolved: < 0 is the default robot model's follow delay at cycle_ms.
+  static double ResolveLeadMs(double setting_ms, double cycle_ms);
   // How far after a telegram the pose fetched after its answer is predicted (ms): the next
   // answer is applied with the telegram after the next one, and reached lead_ms after that.
   static double PoseAheadMs(double cycle_ms, double lead_ms) { return 2 * cycle_ms + lead_ms; }

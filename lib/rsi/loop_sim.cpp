@@ -12,10 +12,7 @@ std::vector<LoopSimCycle> SimulateLoop(const LoopSimInput& in, const LoopSimSett
   guidance.ResetSession();
   const double cycle_s = s.cycle_ms * 1e-3;
   RobotModel robot(s.robot, cycle_s, in.start);
-  // rsisink's default lead time is the default robot's follow delay, as in the cell.
-  const double lead_ms =
-      (s.lead_ms >= 0 ? s.lead_ms : 1e3 * RobotFollowDelayS(RobotModelParams(), cycle_s)) +
-      s.ahead_correction_ms;
+  const double lead_ms = RsiAnswerer::ResolveLeadMs(s.lead_ms, s.cycle_ms) + s.ahead_correction_ms;
   const int64_t ahead_ns = int64_t(RsiAnswerer::PoseAheadMs(s.cycle_ms, lead_ms) * 1e6);
 
   std::vector<LoopSimCycle> out;
