@@ -50,6 +50,21 @@ uint32_t MapFlags(uint32_t m, bool rotation) {
   return f;
 }
 
+// Engage on a moving hand matches its motion rather than chasing where it was at that instant:
+// the target (moving at vt, at) starts where the output's stop in the target's frame (Brake from
+// the relative velocity and acceleration) ends, so the time-optimal approach is the speed-matching
+// ramp and ends on the target, with no catch-up surge. In relative guidance the offset between
+// hand and robot is arbitrary; only the displacement from engage on is the hand's.
+// Where the target is one cycle after the anchor instant (StepGroup's convention: where this
+// cycle's output should land).
+Eigen::Vector3d SpeedMatchedStart(const GroupState& out, const Eigen::Vector3d& vt,
+                                  const Eigen::Vector3d& at, const AxisLimits& lim, double dt) {
+  Eigen::Vector3d x;
+  for (int i = 0; i < 3; ++i)
+    x[i] = out.x[i] + vt[i] * dt + BrakeDistance(out.v[i] - vt[i], out.a[i] - at[i], lim, dt);
+  return x;
+}
+
 }  // namespace
 
 const char* CorrectionModeName(CorrectionMode m) {
@@ -193,10 +208,22 @@ bool Guidance::Usable(const BodyPose* pose, int64_t pose_time_ns, int64_t now_ns
   return true;
 }
 
-void Guidance::Anchor(const BodyPose& pose) {
+void Guidance::Anchor(const BodyPose& pose, double dt_s) {
   anchor_ = pose;
   offset_pos_ = trans_.x;
   offset_rot_ = RotationFromVectorDeg(rot_.x);
+  // Translation only: the rotation correction lives in a cone of a few tens of degrees around
+  // the RSI_ON orientation, and a rotation offset of the same kind (~4 deg at 30 deg/s) moved the
+  // demo's rotation onto that limit 4x as often; the box has room for a translation offset.
+  if (dt_s > 0) {
+    const AxisLimits tl{params_.max_speed_mm_s, params_.max_accel_mm_s2, params_.max_jerk_mm_s3};
+    auto cap = [](const Eigen::Vector3d& v, double m) { return v.cwiseMax(-m).cwiseMin(m); };
+    const Eigen::Matrix3d& rbc = reg_.rotation;
+    const Eigen::Vector3d vt = cap(params_.scale * (rbc * pose.velocity_mm_s), tl.v);
+    const Eigen::Vector3d at = cap(params_.scale * (rbc * pose.acceleration_mm_s2), tl.a);
+    const Eigen::Vector3d xt = SpeedMatchedStart(trans_, vt, at, tl, dt_s);
+    if (xt.allFinite()) offset_pos_ = xt;
+  }
   delta_rvec_.setZero();
   raw_t_ = GroupState();
   raw_t_.x = trans_.x;
@@ -218,7 +245,7 @@ RKorr Guidance::Step(int64_t now_ns, double dt_s, const BodyPose* pose, int64_t 
     case GuidanceState::kWaitingForPose:
     case GuidanceState::kHalted:
       if (have) {
-        Anchor(p);
+        Anchor(p, dt_s);
         state_ = GuidanceState::kTracking;
         follow = true;
       }

@@ -2,7 +2,11 @@
 // the RSI corrections (DESIGN.md "Safety"). Pure C++, one instance per rsisink.
 //
 // Correction model. At engage the current body pose P0 (camera frame) becomes the anchor and the
-// current output O (what the robot already carries) the offset. Each cycle, with the body at P:
+// current output (what the robot already carries) the offset O. A hand that moves at engage is
+// matched in speed, not chased: O.t is set back along the hand's motion by the distance the
+// output loses while it ramps up to the hand's speed under the limits, so the ramp ends on the
+// target with no catch-up surge (zero for a hand at rest). The rotation is anchored where it is
+// (its limit is a cone around the RSI_ON orientation). Each cycle, with the body at P:
 //   translation target = O.t + scale * R_bc * (p - p0)                         (mm, base frame)
 //   rotation target    = exp(scale * log(R_bc * R * R0^T * R_bc^T)) * O.R       (base frame)
 // where R_bc is the camera->base rotation of the registration, and the target's velocity and
@@ -161,7 +165,7 @@ class Guidance {
 
  private:
   bool Usable(const BodyPose* pose, int64_t pose_time_ns, int64_t now_ns, BodyPose* clean);
-  void Anchor(const BodyPose& pose);
+  void Anchor(const BodyPose& pose, double dt_s);
 
   LimiterParams params_;
   Registration reg_;

@@ -21,7 +21,7 @@
 //   3. Tracking: near the target (captured), the jerk is a feedback on the error (x - x_T,
 //      v - v_T, a - a_T) with all three discrete poles at exp(-2*pi*bandwidth*dt): a target
 //      moving within the limits is followed with no steady lag, smoothly. Far from it (an
-//      error beyond 0.5 mm, until it is back within 1 um) the command is the most aggressive
+//      error beyond 10 mm or deg, until it is back within 1 um) the command is the most aggressive
 //      one from which braking in the target's frame does not overshoot it: the time-optimal
 //      approach. Near the target that same bound caps the feedback.
 //   4. Group constraints (the ball of the rotation limit, the vector speed limit): each axis's

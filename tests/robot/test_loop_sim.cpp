@@ -19,12 +19,12 @@
 namespace {
 
 constexpr int64_t kMs = 1000000;
-// Measured (deterministic, the mean of three noise seeds): RMS 2.063, max 3.952 mm; the old
-// settings 3.660 mm RMS (x1.77). Deterministic, so the bounds sit close above: 1.25x the
-// figures, and the ratio 1.4. What they catch: jerk noise 10000 (3.66 mm RMS), fresh-age 100
-// (3.48 mm). Jerk noise 300 reads better here (1.38 mm; the smooth figure-eight), worse on
-// test_filter_vs_seed's sharper hand-like motion (1.03 against 0.87 mm): not a worse filter.
-constexpr double kRmsBoundMm = 2.6, kMaxBoundMm = 5.0, kOldRatio = 1.4;
+// Measured (deterministic, the mean of three noise seeds, 10 s of following): RMS 1.760, max
+// 5.353 mm; the old settings 6.149 mm RMS (x3.49). Deterministic, so the bounds sit close above:
+// 1.25x the figures, and the ratio 2.5. What they catch: jerk noise 10000 (6.68 mm RMS),
+// fresh-age 100 (6.00 mm). Before, the run engaged 12.8 s into its 14 s, so that
+// 0.6 s of the engage's end were all it measured.
+constexpr double kRmsBoundMm = 2.2, kMaxBoundMm = 6.7, kOldRatio = 2.5;
 
 struct Figures {
   double rms = 0, max = 0;
@@ -75,8 +75,10 @@ Case MakeCase(uint64_t seed) {
     last_arrival = m.arrival_ns;
     c.in.measurements.push_back(m);
   }
-  // Engage at the crossing at phase 180 deg, 2 s in.
-  const int64_t engage_t = int64_t(period / 2 * 1e9) - start + int64_t(period * 1e9);
+  // Engage at the first crossing (phase 180 deg) at least 2 s in: the filter has settled, and
+  // most of the run is following.
+  int64_t engage_t = int64_t(period / 2 * 1e9) - start;
+  while (engage_t < 2000 * kMs) engage_t += int64_t(period * 1e9);
   for (size_t k = 0; k < ticks.size(); ++k) {
     const int64_t t = int64_t(k) * tick;
     c.in.cycles.push_back({t, t >= engage_t});

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <vector>
 
 #include "core/kuka_rotation.h"
 #include "motion_oracle.h"
@@ -324,14 +325,17 @@ GST_START_TEST(test_speed_accel_jerk_limits) {
 GST_END_TEST;
 
 // A target moving within the limits, with the velocity and acceleration the filter gives: the
-// output follows it with no lag (after converging from the engage anchor).
+// output follows it with no lag. Engaged while it moves, the output matches its speed rather
+// than chasing where it was at engage: it never runs faster than the hand, and the offset it
+// keeps is the distance the speed-matching ramp lost.
 GST_START_TEST(test_moving_target_followed_without_lag) {
   sg::Registration reg = sg::LoadRegistration(SgSourcePath("data/virtual-cell/registration.yml"));
   Rig rig(LimiterParams(), reg);
   rig.g.Engage();
   const double w = 2 * M_PI / 8;  // the demo's figure-eight: 8 s period
-  double worst = 0;
-  Eigen::Vector3d anchor_base;
+  double worst = 0, hand_speed = 0, out_speed = 0;
+  Eigen::Vector3d anchor_base, prev_out, offset = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> kept;  // output - hand displacement, from 2 s on
   for (int k = 0; k < 4000; ++k) {
     const double t = k * kDt;
     BodyPose b;
@@ -342,13 +346,29 @@ GST_START_TEST(test_moving_target_followed_without_lag) {
                             -30 * w * w * std::cos(w * t)};
     rig.Step(&b);
     const Eigen::Vector3d base = reg.rotation * b.position_mm;
-    if (k == 0) anchor_base = base;
     const Eigen::Vector3d out(rig.out.x, rig.out.y, rig.out.z);
-    if (t > 2) worst = std::max(worst, (out - (base - anchor_base)).norm());
+    if (k == 0) anchor_base = base;
+    if (k > 0) out_speed = std::max(out_speed, (out - prev_out).norm() / kDt);
+    hand_speed = std::max(hand_speed, b.velocity_mm_s.norm());
+    prev_out = out;
+    if (k >= 500) kept.push_back(out - (base - anchor_base));  // the ramp is long over
   }
-  g_print("figure-eight at 118 mm/s: largest following error after 2 s %.5f mm\n", worst);
-  // 0.013 mm measured: the feedback's response to the target's jerk (not fed forward).
-  ck_assert_msg(worst < 0.04, "following error %g mm", worst);
+  for (const Eigen::Vector3d& d : kept) offset += d / double(kept.size());
+  for (const Eigen::Vector3d& d : kept) worst = std::max(worst, (d - offset).norm());
+  g_print(
+      "figure-eight at %.0f mm/s: offset kept from engage %.3f mm, largest following error "
+      "after 2 s %.5f mm, fastest output %.2f mm/s\n",
+      hand_speed, offset.norm(), worst, out_speed);
+  // 0.040 mm measured (0.037 before engage matched speed): the feedback's response to the
+  // target's jerk, which is not fed forward.
+  ck_assert_msg(worst < 0.05, "following error %g mm", worst);
+  // Engaged at 94 mm/s along base y and -z: the ramp loses v*T/2 = 94 * (0.094 + 0.1) / 2 =
+  // 9.1 mm on each (accel limit 1000 mm/s^2, jerk 10000 mm/s^3), 12.9 mm together; 11.9 mm
+  // measured, as the hand slows during the ramp. Chasing it instead meant running faster than
+  // the hand to make it up.
+  ck_assert_msg(offset.norm() > 10 && offset.norm() < 16, "offset %g mm", offset.norm());
+  ck_assert_msg(out_speed <= hand_speed * 1.02, "output at %g mm/s, the hand at most %g", out_speed,
+                hand_speed);
   ck_assert_uint_eq(rig.g.last_limits(), 0);
 }
 GST_END_TEST;
