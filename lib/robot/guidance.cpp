@@ -65,6 +65,16 @@ Eigen::Vector3d SpeedMatchedStart(const GroupState& out, const Eigen::Vector3d& 
   return x;
 }
 
+// A target faster than the limits cannot be followed at its pace: feed forward no more.
+void CapRates(GroupState* t, double v, double a) {
+  t->v = t->v.cwiseMax(-v).cwiseMin(v);
+  t->a = t->a.cwiseMax(-a).cwiseMin(a);
+}
+
+AxisLimits TranslationAxis(const LimiterParams& p) {
+  return {p.max_speed_mm_s, p.max_accel_mm_s2, p.max_jerk_mm_s3};
+}
+
 }  // namespace
 
 const char* CorrectionModeName(CorrectionMode m) {
@@ -216,12 +226,12 @@ void Guidance::Anchor(const BodyPose& pose, double dt_s) {
   // the RSI_ON orientation, and a rotation offset of the same kind (~4 deg at 30 deg/s) moved the
   // demo's rotation onto that limit 4x as often; the box has room for a translation offset.
   if (dt_s > 0) {
-    const AxisLimits tl{params_.max_speed_mm_s, params_.max_accel_mm_s2, params_.max_jerk_mm_s3};
-    auto cap = [](const Eigen::Vector3d& v, double m) { return v.cwiseMax(-m).cwiseMin(m); };
-    const Eigen::Matrix3d& rbc = reg_.rotation;
-    const Eigen::Vector3d vt = cap(params_.scale * (rbc * pose.velocity_mm_s), tl.v);
-    const Eigen::Vector3d at = cap(params_.scale * (rbc * pose.acceleration_mm_s2), tl.a);
-    const Eigen::Vector3d xt = SpeedMatchedStart(trans_, vt, at, tl, dt_s);
+    const AxisLimits tl = TranslationAxis(params_);
+    GroupState target;  // the rates Step will feed forward this cycle
+    target.v = params_.scale * (reg_.rotation * pose.velocity_mm_s);
+    target.a = params_.scale * (reg_.rotation * pose.acceleration_mm_s2);
+    CapRates(&target, tl.v, tl.a);
+    const Eigen::Vector3d xt = SpeedMatchedStart(trans_, target.v, target.a, tl, dt_s);
     if (xt.allFinite()) offset_pos_ = xt;
   }
   delta_rvec_.setZero();
@@ -298,16 +308,11 @@ RKorr Guidance::Step(int64_t now_ns, double dt_s, const BodyPose* pose, int64_t 
     }
   }
 
-  // A target faster than the limits cannot be followed at its pace: feed forward no more.
-  auto cap = [](GroupState* t, double v, double a) {
-    t->v = t->v.cwiseMax(-v).cwiseMin(v);
-    t->a = t->a.cwiseMax(-a).cwiseMin(a);
-  };
-  cap(&target_t_, params_.max_speed_mm_s, params_.max_accel_mm_s2);
-  cap(&target_r_, params_.max_angular_speed_deg_s, params_.max_angular_accel_deg_s2);
+  CapRates(&target_t_, params_.max_speed_mm_s, params_.max_accel_mm_s2);
+  CapRates(&target_r_, params_.max_angular_speed_deg_s, params_.max_angular_accel_deg_s2);
 
   GroupLimits tl;
-  tl.axis = {params_.max_speed_mm_s, params_.max_accel_mm_s2, params_.max_jerk_mm_s3};
+  tl.axis = TranslationAxis(params_);
   tl.lo = params_.box_min_mm;
   tl.hi = params_.box_max_mm;
   tl.speed = params_.max_speed_mm_s;

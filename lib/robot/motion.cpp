@@ -17,8 +17,8 @@ constexpr double kOvershootTol = 1e-6;  // 1 nm: crossing the target by less is 
 // approach, and keeps it until the error exceeds kReleaseZone: the hysteresis keeps the two from
 // alternating around one threshold. The release is wide: the filter's prediction of the hand
 // ~120 ms ahead wanders by 1-3 mm, and the approach answered each such wander with a full-limit
-// correction that overshot it (demo replays: 3.7 -> 2.8 mm max at 0.5 -> 10 mm). Engage
-// offsets, returns from a face and re-anchors are errors beyond it.
+// correction that overshot it (demo replays: 3.7 -> 2.8 mm max at 0.5 -> 10 mm). Large errors
+// (an engage on a fast hand, a return from a face, a re-anchor) still get the approach.
 constexpr double kCaptureZone = 1e-3;
 constexpr double kReleaseZone = 10;
 constexpr int kBisections = 18;
