@@ -14,6 +14,18 @@
  * the stream keeps its pace. After EOS on one pad the other pad's frames are sent alone. Gap
  * buffers pair like frames but their view is absent; they never reach OpenCV.
  *
+ * ## Messages
+ * `arucostereo-stats`, an element message every `stats-interval` ms of running time and a final
+ * one at EOS. Counters since start: pairs, single-views, dropped-left, dropped-right, timeouts.
+ * Over the interval since the previous message: left-ms, right-ms (mean wall time to detect one
+ * view, ms), pair-ms, pair-ms-max (mean and largest wall time per pair, ms), pair-cpu-ms (mean CPU
+ * time of both workers per pair, ms), rejected (candidates rejected: ids, size, edge fit,
+ * duplicates), left-tracked, right-tracked (fraction of frames searched in the tracking region
+ * only, 0..1). Also running-time (ns) and final (TRUE for the EOS message).
+ *
+ * Engine: lib/vision/stereo_detector.h and lib/vision/stereo_pairing.h; tests:
+ * tests/arucostereo/test_arucostereo.cpp.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 arucostereo name=m calibration=data/virtual-cell/calibration.yml ! fakesink \
@@ -57,7 +69,7 @@ constexpr guint kDefaultStatsInterval = 1000;  // ms
 struct State {
   // Properties (GST_OBJECT_LOCK).
   sg::DetectorConfig config;  // all but dictionary and ids, which are kept as the user wrote them
-  std::string dictionary = "DICT_4X4_50";
+  std::string dictionary = sg::DetectorConfig().dictionary;
   std::string ids;
   std::string calibration_path;
   guint64 tolerance = kDefaultTolerance;
@@ -752,11 +764,13 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
   const auto rw = static_cast<GParamFlags>(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
                                            GST_PARAM_MUTABLE_PLAYING);
   const auto ro = static_cast<GParamFlags>(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS);
+  // The detector's own defaults, so that gst-inspect and a new element cannot disagree.
+  const sg::DetectorConfig d;
   g_object_class_install_property(
       gobject_class, PROP_DICTIONARY,
       g_param_spec_string("dictionary", "Dictionary",
                           "OpenCV predefined ArUco dictionary (e.g. DICT_4X4_50, DICT_6X6_250)",
-                          "DICT_4X4_50", rw));
+                          d.dictionary.c_str(), rw));
   g_object_class_install_property(
       gobject_class, PROP_IDS,
       g_param_spec_string("ids", "Accepted ids",
@@ -771,8 +785,8 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
   g_object_class_install_property(
       gobject_class, PROP_CORNER_REFINEMENT,
       g_param_spec_enum("corner-refinement", "Corner refinement", "Sub-pixel corner method",
-                        GST_TYPE_ARUCO_STEREO_CORNER_REFINEMENT,
-                        static_cast<gint>(sg::CornerRefinement::kEdge), rw));
+                        GST_TYPE_ARUCO_STEREO_CORNER_REFINEMENT, static_cast<gint>(d.refinement),
+                        rw));
   g_object_class_install_property(
       gobject_class, PROP_CALIBRATION,
       g_param_spec_string("calibration", "Calibration",
@@ -786,25 +800,25 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
       g_param_spec_boolean("tracking", "Tracking",
                            "Search a region around the last detection first (full frame when "
                            "the marker is lost)",
-                           TRUE, rw));
+                           d.tracking, rw));
   g_object_class_install_property(
       gobject_class, PROP_ROI_MARGIN,
       g_param_spec_double("roi-margin", "ROI margin",
                           "Tracking region = last markers' box + half a marker side + this (px)", 0,
-                          10000, 64, rw));
+                          10000, d.roi_margin_px, rw));
   g_object_class_install_property(
       gobject_class, PROP_MIN_MARKER_SIZE,
       g_param_spec_double("min-marker-size", "Minimum marker size",
                           "Smallest marker side accepted (px); smaller candidates are ignored", 8,
-                          10000, 24, rw));
+                          10000, d.min_marker_px, rw));
   g_object_class_install_property(
       gobject_class, PROP_THRESHOLD_WINDOW,
       g_param_spec_int("threshold-window", "Threshold window",
                        "The one adaptive-threshold window (px, odd); 0 = OpenCV's 3..23 sweep", 0,
-                       255, 0, rw));
+                       255, d.threshold_window, rw));
   g_object_class_install_property(
       gobject_class, PROP_ARUCO3,
-      g_param_spec_boolean("aruco3", "ArUco3", "Use OpenCV's fast ArUco3 detection", TRUE, rw));
+      g_param_spec_boolean("aruco3", "ArUco3", "Use OpenCV's fast ArUco3 detection", d.aruco3, rw));
   g_object_class_install_property(
       gobject_class, PROP_PROCESSING_LATENCY,
       g_param_spec_uint64("processing-latency", "Processing latency",

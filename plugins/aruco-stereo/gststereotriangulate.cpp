@@ -51,10 +51,11 @@ GST_DEBUG_CATEGORY_STATIC(gst_stereo_triangulate_debug);
 #define DEFAULT_MARKER_SIZE 50.0
 #define DEFAULT_MARKER_ID -1
 #define DEFAULT_METHOD GST_STEREO_TRIANGULATE_METHOD_KABSCH
-#define DEFAULT_MAX_RESIDUAL 1.0
-#define DEFAULT_MAX_REPROJECTION 2.0
-#define DEFAULT_CORNER_SIGMA 0.05
-#define DEFAULT_CONSISTENCY_GATE 0.0  // off: see sg::TrackerParams::consistency_p
+// The tracker's own defaults, so that gst-inspect and the engine cannot disagree.
+#define DEFAULT_MAX_RESIDUAL (sg::TrackerParams().max_residual_mm)
+#define DEFAULT_MAX_REPROJECTION (sg::TrackerParams().max_reproj_px)
+#define DEFAULT_CORNER_SIGMA (sg::TrackerParams().corner_sigma_px)
+#define DEFAULT_CONSISTENCY_GATE (sg::TrackerParams().consistency_p)
 
 typedef enum {
   GST_STEREO_TRIANGULATE_METHOD_SEED = 0,

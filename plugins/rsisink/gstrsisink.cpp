@@ -23,22 +23,29 @@
  * engaged (`engaged`, the `engage` / `disengage` action signals, or the controller's digital input
  * named by `engage-input`).
  *
- * Statistics are read-only properties and an element message `rsisink-stats` posted once a
- * second: telegrams, answered, late, ipoc-gaps, rejected (and rejected-REASON), foreign,
- * superseded, sessions, send-errors, answer-p50-us / -p99-us / -p999-us / -max-us, cycle-ms,
- * wake-max-us, pose-fetch-max-us, pose-fetch-slow, last-ipoc, realtime, state, the last
- * correction x, y, z (mm) a, b, c (deg), limited (cycles in which a limit acted) and
+ * ## Messages
+ * `rsisink-stats`, an element message posted once a second; the `stats` property returns the
+ * same structure. Counters since start: telegrams, answered, late (answered more than one cycle
+ * after the telegram's kernel receive time), ipoc-gaps, rejected (not answered: malformed,
+ * oversized, wrong Type...), foreign (from an address other than `controller`), superseded (a
+ * newer telegram was already waiting), sessions, send-errors, pose-fetch-slow, limited (cycles in
+ * which a limit acted), cycle-log-dropped. rejected-REASON per reason (oversized, malformed,
+ * wrong-root, wrong-type, no-ipoc, bad-ipoc, bad-value, duplicate, missing, unexpected) and
  * limit-NAME per limit (box, rotation, speed, accel, angular-speed, angular-accel, non-finite,
- * jerk, angular-jerk, unsafe), cycle-log-dropped. `cycle-log` writes every answered cycle to CSV.
+ * jerk, angular-jerk, unsafe). Answer time, kernel receive to sent (us): answer-p50-us,
+ * answer-p99-us, answer-p999-us, answer-p9999-us, answer-max-us; its parts: wake-max-us (kernel
+ * receive to read by the thread), pose-fetch-max-us. Also cycle-ms (the controller's cycle),
+ * last-ipoc, realtime (SCHED_FIFO granted), memory-locked, cpu (the CPU the thread is pinned to,
+ * -1 = any), state (as the `state` property) and the last correction x, y, z (mm), a, b, c (deg).
+ * `cycle-log` writes every answered cycle to CSV.
  *
- * Each late answer (more than one cycle from the telegram's kernel receive time to its
- * answer) is counted once more by cause: `late-host` when most of that time passed before the
- * answering thread read the telegram (the thread woke late: load, another real-time task),
- * `late-sink` when most of it was the sink's own work (read -> sent, or still busy with its
- * previous cycle's pose fetch). `sink-p9999` / `sink-max` give the sink's own time alone; the
- * message adds the same span in the thread's CPU time (`sink-cpu-p99-us`, `sink-cpu-p9999-us`,
- * `sink-cpu-max-us`) and `late-sink-preempted`: late-sink answers whose read -> sent span was
- * mostly time the thread was preempted, not working.
+ * Each late answer is counted once more by cause: late-host when most of its time passed before
+ * the answering thread read the telegram (the thread woke late: load, another real-time task),
+ * late-sink when most of it was the sink's own work (read -> sent, or still busy with its
+ * previous cycle's pose fetch). The sink's own time read -> sent alone: sink-p99-us,
+ * sink-p9999-us, sink-max-us; the same span in the thread's CPU time: sink-cpu-p99-us,
+ * sink-cpu-p9999-us, sink-cpu-max-us; late-sink-preempted counts the late-sink answers whose
+ * read -> sent span was mostly time the thread was preempted, not working.
  *
  * Real-time set-up of the answering thread, before the first telegram: SCHED_FIFO (`realtime`,
  * `rt-priority`), the process's memory locked (mlockall, when permitted), 256 KiB of its stack
