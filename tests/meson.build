@@ -10,21 +10,17 @@ test_env.set('GST_DEBUG', '*:1')
 test_inc = include_directories('common')
 test_deps = [gstcheck_dep, gst_dep, core_dep]
 
-# sg_test(name, sources, deps, timeout): one Check program, one meson test.
 subdir('core')
 subdir('geometry')
 subdir('rsi')
 subdir('robot')
 subdir('fuzz')  # libFuzzer targets of every parser of outside input
-subdir('rsisink')
 subdir('filter')
 subdir('cell')
 subdir('calib')
 subdir('vision')
-subdir('arucostereo')
 subdir('render')
 subdir('tracking')
-subdir('preview')
 subdir('reliability')
 subdir('replay')
 subdir('elements')

@@ -24,7 +24,7 @@
  * only, 0..1). Also running-time (ns) and final (TRUE for the EOS message).
  *
  * Engine: lib/vision/stereo_detector.h and lib/vision/stereo_pairing.h; tests:
- * tests/arucostereo/test_arucostereo.cpp.
+ * tests/elements/test_arucostereo.cpp.
  *
  * ## Example launch line
  * |[

@@ -23,6 +23,8 @@
  * the reprojection error in both views. `method=seed`: the seed's midpoint triangulation and
  * 3-point axes on one marker, kept for comparison.
  *
+ * Engine: lib/geometry/stereo_tracker.h; tests: tests/elements/test_stereotriangulate.cpp.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 arucostereo name=det ! stereotriangulate \

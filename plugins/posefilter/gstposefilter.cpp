@@ -17,6 +17,8 @@
  *
  * Queries never wait for the streaming thread: they predict from a lock-free snapshot.
  *
+ * Engine: lib/filter/pose_filter.h; tests: tests/elements/test_posefilter.cpp, tests/filter.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 ... ! stereotriangulate calibration=cal.yml marker-size=50 ! \

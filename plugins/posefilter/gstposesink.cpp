@@ -13,6 +13,9 @@
  * query-interval ms of the pipeline clock, from its own thread, and logs the answers (kind=query):
  * the seed's "local Kalman on a 4 ms timer" mode, without a robot.
  *
+ * Engine: lib/filter/pose_log.h (over lib/core/pose_csv.h); tests:
+ * tests/elements/test_posesink.cpp.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 -e ... ! posefilter ! posesink location=state.csv query-interval=4

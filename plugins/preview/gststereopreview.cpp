@@ -17,6 +17,8 @@
  * It must never slow tracking: put it behind `queue leaky=downstream` on every input, so a slow
  * display drops preview frames, never camera frames.
  *
+ * Engine: lib/vision/preview.h; tests: tests/elements/test_stereopreview.cpp.
+ *
  * ## Example launch lines
  * |[
  * gst-launch-1.0 stereopreview name=pv width=1280 ! videoconvert ! autovideosink \

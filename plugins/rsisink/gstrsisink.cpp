@@ -8,8 +8,8 @@
  * (lib/robot/motion.h) that tracks the filter's predicted pose, velocity and acceleration under
  * speed, acceleration and jerk limits, never leaves the workspace box or the rotation limit (at a
  * face only the motion towards it stops) and halts jerk-limited on a stale pose or disengage.
- * Engine: lib/robot/answerer.h over lib/robot/guidance.h; tests: tests/rsisink,
- * tests/robot.
+ * Engine: lib/robot/answerer.h over lib/robot/guidance.h; tests: tests/elements/test_rsisink.cpp,
+ * tests/robot (the engine), tests/cell/test_krc4_loop.cpp (against the controller emulator).
  *
  * The element owns a UDP socket bound to the address/port of the RSI configuration (`config`,
  * the same XML file the controller loads; `address`/`port` override it) and a dedicated
@@ -50,7 +50,7 @@
  * Real-time set-up of the answering thread, before the first telegram: SCHED_FIFO (`realtime`,
  * `rt-priority`), the process's memory locked (mlockall, when permitted), 256 KiB of its stack
  * prefaulted, and optionally pinned to one CPU (`cpu-affinity`). After that the answer path
- * allocates nothing (tests/rsisink/test_answer_alloc.cpp counts it).
+ * allocates nothing (tests/robot/test_answer_alloc.cpp counts it).
  *
  * ## Example launch lines
  * |[

@@ -13,6 +13,8 @@
  * (camera=left and camera=right) on the same calibration and trajectory form a synchronised
  * pair. With is-live=true frames are paced by the pipeline clock.
  *
+ * Engine: lib/render/virtual_rig.h; tests: tests/elements/test_virtualrigsrc.cpp, tests/render.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 virtualrigsrc camera=left trajectory=figure8 truth-location=truth.csv \

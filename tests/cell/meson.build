@@ -24,3 +24,7 @@ test('test_latency_report', test_latency_report, env: test_env, suite: 'cell', t
 test_cell_report = executable('test_cell_report', 'test_cell_report.cpp',
   include_directories: test_inc, dependencies: test_deps + [cell_report_dep])
 test('test_cell_report', test_cell_report, env: test_env, suite: 'cell', timeout: 60)
+# krc4-sim's emulator against rsisink over loopback UDP (real time: ~16 s).
+exe = executable('test_krc4_loop', 'test_krc4_loop.cpp', include_directories: test_inc,
+  dependencies: test_deps + [robot_demo_dep])
+test('test_krc4_loop', exe, env: test_env, suite: 'cell', timeout: 120, depends: gstrsisink)

@@ -1,7 +1,21 @@
-# Element tests (GStreamer's convention: tests/elements/test_<element>.c[pp]) and the test that
-# holds every element's documentation to its behaviour.
+# One test per element, GStreamer's convention (tests/elements/test_<element>.cpp), and the test
+# that holds every element's documentation to its behaviour. Each loads build/plugins through
+# GST_PLUGIN_PATH, so the plugins it uses are built first (depends).
 sg_plugins = [gstarucostereo, gstposefilter, gstrsisink, gstvirtualrig, gststereopreview]
-exe = executable('test_element_docs', 'test_element_docs.cpp', include_directories: test_inc,
-  dependencies: test_deps)
-test('test_element_docs', exe, env: test_env, suite: 'elements', timeout: 120,
-  depends: sg_plugins)
+element_tests = {
+  'test_arucostereo': [[], [gstarucostereo]],
+  'test_stereotriangulate': [[], [gstarucostereo]],
+  'test_posefilter': [[sg_gst_common_dep], [gstposefilter]],
+  'test_posesink': [[sg_gst_common_dep], [gstposefilter]],
+  'test_rsisink': [[sg_gst_common_dep], [gstrsisink]],
+  'test_virtualrigsrc': [[gstvideo_dep], [gstvirtualrig]],
+  'test_stereopreview': [[gstapp_dep, gstvideo_dep, sg_run_file_dep],
+                         [gststereopreview, gstarucostereo, gstvirtualrig]],
+  'test_element_docs': [[], sg_plugins],
+}
+foreach t, spec : element_tests
+  exe = executable(t, t + '.cpp',
+    include_directories: [test_inc, include_directories('../../tools/sg-run')],
+    dependencies: test_deps + spec[0])
+  test(t, exe, env: test_env, suite: 'elements', timeout: 120, depends: spec[1])
+endforeach

@@ -4,6 +4,7 @@
 // - each element's gst-inspect-1.0 text matches its golden copy in tests/elements/inspect/
 //   (SG_UPDATE_INSPECT=1 rewrites the copies; review the diff before committing it);
 // - every field of a stats message is named in the element's doc comment (its SECTION block).
+// - each doc names the engine in lib/ and the element test, and both exist.
 #include <gst/gst.h>
 
 #include <fstream>
@@ -248,6 +249,26 @@ GST_START_TEST(test_rsisink_stats_fields_documented) {
 }
 GST_END_TEST;
 
+GST_START_TEST(test_docs_name_engine_and_test) {
+  // A newcomer finds each element's engine and test in one hop from its doc.
+  for (const auto &[name, file] : kElements) {
+    const std::string doc = DocBlock(name);
+    const size_t engine = doc.find("Engine: lib/");
+    ck_assert_msg(engine != std::string::npos, "%s's doc names no engine (Engine: lib/...)",
+                  name.c_str());
+    const size_t end = doc.find_first_of(" ;,\n", engine + 8);
+    const std::string header = doc.substr(engine + 8, end - engine - 8);
+    ck_assert_msg(g_file_test(SgSourcePath(header).c_str(), G_FILE_TEST_IS_REGULAR),
+                  "%s's doc names engine %s, which does not exist", name.c_str(), header.c_str());
+    const std::string test = "tests/elements/test_" + name + ".cpp";
+    ck_assert_msg(doc.find(test) != std::string::npos, "%s's doc does not name its test %s",
+                  name.c_str(), test.c_str());
+    ck_assert_msg(g_file_test(SgSourcePath(test).c_str(), G_FILE_TEST_IS_REGULAR),
+                  "%s's test %s does not exist", name.c_str(), test.c_str());
+  }
+}
+GST_END_TEST;
+
 static Suite *element_docs_suite(void) {
   Suite *s = suite_create("element_docs");
   TCase *tc = tcase_create("docs");
@@ -256,6 +277,7 @@ static Suite *element_docs_suite(void) {
   tcase_add_test(tc, test_inspect_matches_golden);
   tcase_add_test(tc, test_arucostereo_stats_fields_documented);
   tcase_add_test(tc, test_rsisink_stats_fields_documented);
+  tcase_add_test(tc, test_docs_name_engine_and_test);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -3,9 +3,3 @@ foreach t : ['test_calibration', 'test_body', 'test_camera_model',
   exe = executable(t, t + '.cpp', include_directories: test_inc, dependencies: test_deps)
   test(t, exe, env: test_env, suite: 'geometry', timeout: 60)
 endforeach
-
-# The element test needs the plugin built first.
-exe = executable('test_stereotriangulate', 'test_stereotriangulate.cpp',
-  include_directories: test_inc, dependencies: test_deps)
-test('test_stereotriangulate', exe, env: test_env, suite: 'geometry', timeout: 60,
-  depends: gstarucostereo)

@@ -21,8 +21,8 @@
 #include <utility>
 #include <vector>
 
-#include "../geometry/geometry_fixtures.h"
-#include "../rsisink/rsi_loopback.h"
+#include "geometry_fixtures.h"
+#include "rsi_loopback.h"
 #include "core/error.h"
 #include "core/wire.h"
 #include "geometry/body.h"

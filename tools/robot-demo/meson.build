@@ -1,5 +1,5 @@
 # robot-demo: scripted pose stream -> rsisink <-> KRC4 emulator, in one process. The library is
-# shared with tests/rsisink (emulator loop) and bench/rsi (answer time), so all run the same.
+# shared with tests/cell/test_krc4_loop.cpp (emulator loop) and bench/rsi (answer time), so all run the same.
 robot_demo_lib = static_library('robot-demo', 'robot_demo.cpp',
   dependencies: [gst_dep, core_dep],
   include_directories: config_inc)
