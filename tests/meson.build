@@ -24,3 +24,4 @@ subdir('tracking')
 subdir('reliability')
 subdir('replay')
 subdir('elements')
+subdir('layering')  # lib/'s areas use only the areas below them

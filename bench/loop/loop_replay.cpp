@@ -43,7 +43,7 @@
 #include "filter/pose_log.h"
 #include "robot/guidance.h"
 #include "robot/registration.h"
-#include "rsi/loop_sim.h"
+#include "loop/loop_sim.h"
 
 namespace {
 

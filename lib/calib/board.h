@@ -1,6 +1,6 @@
 // Calibration boards for stereo-calibrate: the --board option and sub-pixel detection in one grey
-// image. The board itself (BoardSpec, its parser, frame and corner list) is lib/render/board.h,
-// shared with the virtual rig that renders it:
+// image. The board itself (BoardSpec, its parser, frame and corner list) is
+// lib/geometry/board_spec.h, shared with the virtual rig that renders it:
 //  - chessboard: origin at the first inner corner, x along the COLS inner corners, y along ROWS;
 //    object point k = (k % cols, k / cols) * square; the top-left square is black.
 //  - ChArUco: OpenCV's CharucoBoard frame; COLSxROWS counts squares.
@@ -12,19 +12,12 @@
 #include <vector>
 
 #include "core/error.h"
-#include "render/board.h"
+#include "geometry/board_spec.h"
 
 namespace sg {
 
-class BoardError : public Error {
- public:
-  explicit BoardError(const std::string& what,
-                      ErrorCategory category = ErrorCategory::kConfiguration, int os_error = 0)
-      : Error(category, what, os_error) {}
-};
-
 // The --board option: "seed" (the seed cell's board, chessboard:10x7:26.2) or what
-// ParseBoardSpec (lib/render/board.h) accepts. Throws BoardError saying what is wrong.
+// ParseBoardSpec (lib/geometry/board_spec.h) accepts. Throws BoardError saying what is wrong.
 BoardSpec ParseBoardOption(const std::string& text);
 
 // "chessboard 10x7 inner corners, 26.2 mm squares"

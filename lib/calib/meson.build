@@ -1,4 +1,5 @@
 # Stereo calibration (board option and detection, the calibration procedure) and camera-to-robot
-# registration. Pure C++: no GStreamer. The boards themselves are lib/render/board.h.
-core_sources += files('board.cpp', 'stereo_calibrator.cpp', 'registration_solver.cpp',
+# registration. The boards themselves are lib/geometry/board_spec.h.
+area_sources = files('board.cpp', 'stereo_calibrator.cpp', 'registration_solver.cpp',
   'registration_log.cpp')
+area_external = [opencv_dep, eigen_dep]

@@ -1,4 +1,5 @@
-core_sources += files(
+# wire formats of the custom caps, KUKA A/B/C rotations, the error taxonomy, UDP receive
+area_sources = files(
   'cpu_affinity.cpp',
   'kuka_rotation.cpp',
   'pose_csv.cpp',
@@ -6,3 +7,4 @@ core_sources += files(
   'udp_recv.cpp',
   'wire.cpp',
 )
+area_external = [eigen_dep, threads_dep, m_dep]

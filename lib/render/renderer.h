@@ -30,7 +30,7 @@
 #include "core/error.h"
 #include "geometry/body.h"
 #include "geometry/calibration.h"
-#include "render/board.h"
+#include "geometry/board_spec.h"
 #include "render/trajectory.h"
 
 namespace sg {
@@ -64,8 +64,9 @@ class CameraRenderer {
   // BodyError (unknown dictionary).
   CameraRenderer(const StereoCalibration& calib, CameraSide side, const Body& body,
                  const RenderOptions& options = {});
-  // A calibration board (lib/render/board.h) instead of a marker body; poses are then
-  // board -> left camera. The board has a white margin and a neutral back.
+  // A calibration board (lib/geometry/board_spec.h) instead of a marker body; poses are then
+  // board -> left camera. The board has a white margin and a neutral back. Throws BoardError
+  // for a board that cannot exist.
   CameraRenderer(const StereoCalibration& calib, CameraSide side, const BoardSpec& board,
                  const RenderOptions& options = {});
   ~CameraRenderer();

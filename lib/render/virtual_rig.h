@@ -41,7 +41,7 @@ struct VirtualRigSettings {
   int marker_id = 0;           //   its id
   std::string dictionary = "DICT_4X4_50";
   // A calibration board (ParseBoardSpec) instead of the marker body; the trajectory then moves
-  // the board's centre, the truth is the board frame's pose (lib/render/board.h).
+  // the board's centre, the truth is the board frame's pose (lib/geometry/board_spec.h).
   std::string board;
   std::string trajectory = "figure8";  // MakeTrajectory spec
   std::string occlusion;               // ParseTimeWindowsMs spec
@@ -52,7 +52,7 @@ struct VirtualRigSettings {
 class VirtualRigCamera {
  public:
   // Loads and validates everything; throws CalibrationError, BodyError, TrajectoryError,
-  // RenderError, VirtualRigError or PoseCsvError (truth file cannot be created).
+  // RenderError, BoardError, VirtualRigError or PoseCsvError (truth file cannot be created).
   explicit VirtualRigCamera(const VirtualRigSettings& settings);
   ~VirtualRigCamera();
 

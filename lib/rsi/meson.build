@@ -3,7 +3,6 @@ rsi_sources = files(
   'rsi_config.cpp',
   'telegram.cpp',
 )
-core_sources += rsi_sources
-core_sources += files('krc4_sim.cpp', 'robot_model.cpp')  # the KRC4 emulator core (tools/krc4-sim)
-# The closed loop in simulated time (filter, rsisink's cycle, krc4-sim's robot): loop_replay, tests.
-core_sources += files('loop_sim.cpp')
+area_sources = rsi_sources
+area_sources += files('krc4_sim.cpp', 'robot_model.cpp')  # the KRC4 emulator core (tools/krc4-sim)
+area_external = [pugixml_dep, eigen_dep, threads_dep]

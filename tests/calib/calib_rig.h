@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "geometry/calibration.h"
-#include "render/board.h"
+#include "geometry/board_spec.h"
 #include "render/renderer.h"
 
 namespace sgtest {

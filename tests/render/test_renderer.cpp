@@ -400,7 +400,7 @@ GST_START_TEST(test_boards) {
   auto bad = [](const char *spec, const char *needle) {
     try {
       sg::ParseBoardSpec(spec);
-    } catch (const sg::RenderError &e) {
+    } catch (const sg::BoardError &e) {
       ck_assert_msg(std::string(e.what()).find(needle) != std::string::npos, "%s", e.what());
       return;
     }

@@ -1,5 +1,5 @@
 # lib/robot's pure C++ core: guidance and its safety property, motion generation, the answerer's
-# allocation-free thread, and the closed loop in simulated time (lib/rsi/loop_sim.h).
+# allocation-free thread, and the closed loop in simulated time (lib/loop/loop_sim.h).
 foreach t : ['test_guidance', 'test_motion', 'test_loop_sim']
   extra = t == 'test_loop_sim' ? ['loop_sim_trajectory.cpp'] : []
   exe = executable(t, [t + '.cpp'] + extra, include_directories: test_inc, dependencies: test_deps)

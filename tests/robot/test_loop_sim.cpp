@@ -1,4 +1,4 @@
-// The closed loop's headline figure as a deterministic suite check (lib/rsi/loop_sim.h): the
+// The closed loop's headline figure as a deterministic suite check (lib/loop/loop_sim.h): the
 // virtual cell's figure-eight at 150 mm/s peak, stereo-like pose noise, 20-40 ms from exposure to
 // the filter, a three-frame detection dropout every 2 s and one of five frames, through
 // posefilter's defaults, rsisink's cycle (two cycles + lead-time ahead, default limits, the demo's
@@ -13,7 +13,7 @@
 #include "core/kuka_rotation.h"
 #include "filter/eskf.h"
 #include "loop_sim_trajectory.h"
-#include "rsi/loop_sim.h"
+#include "loop/loop_sim.h"
 #include "sgtest.h"
 
 namespace {

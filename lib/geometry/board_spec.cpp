@@ -1,11 +1,10 @@
-#include "render/board.h"
+#include "geometry/board_spec.h"
 
 #include <locale>
 #include <opencv2/aruco/charuco.hpp>
 #include <sstream>
 
 #include "geometry/body.h"
-#include "render/renderer.h"
 
 namespace sg {
 
@@ -24,7 +23,7 @@ double Number(const std::string& spec, const std::string& text, const char* what
   in.imbue(std::locale::classic());
   double v;
   if (!(in >> v) || !in.eof())
-    throw RenderError("board '" + spec + "': " + what + " '" + text + "' is not a number");
+    throw BoardError("board '" + spec + "': " + what + " '" + text + "' is not a number");
   return v;
 }
 
@@ -36,15 +35,15 @@ BoardSpec ParseBoardSpec(const std::string& spec) {
   const bool chess = !parts.empty() && parts[0] == "chessboard";
   const bool charuco = !parts.empty() && parts[0] == "charuco";
   if (!(chess && parts.size() == 3) && !(charuco && (parts.size() == 4 || parts.size() == 5)))
-    throw RenderError("board '" + spec +
+    throw BoardError("board '" + spec +
                       "': expected chessboard:COLSxROWS:SQUARE_MM (inner corners) or "
                       "charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares)");
   b.kind = chess ? BoardSpec::Kind::kChessboard : BoardSpec::Kind::kCharuco;
   const auto size = Split(parts[1], 'x');
-  if (size.size() != 2) throw RenderError("board '" + spec + "': size must be COLSxROWS");
+  if (size.size() != 2) throw BoardError("board '" + spec + "': size must be COLSxROWS");
   const double c = Number(spec, size[0], "columns"), r = Number(spec, size[1], "rows");
   if (c != static_cast<int>(c) || r != static_cast<int>(r))
-    throw RenderError("board '" + spec + "': COLSxROWS must be integers");
+    throw BoardError("board '" + spec + "': COLSxROWS must be integers");
   b.cols = static_cast<int>(c);
   b.rows = static_cast<int>(r);
   b.square_mm = Number(spec, parts[2], "square size");
@@ -55,7 +54,7 @@ BoardSpec ParseBoardSpec(const std::string& spec) {
   try {
     ValidateBoard(b);
   } catch (const std::exception& e) {
-    throw RenderError("board '" + spec + "': " + e.what());
+    throw BoardError("board '" + spec + "': " + e.what());
   }
   return b;
 }
@@ -63,17 +62,17 @@ BoardSpec ParseBoardSpec(const std::string& spec) {
 void ValidateBoard(const BoardSpec& b) {
   const bool chess = b.kind == BoardSpec::Kind::kChessboard;
   if (b.cols < (chess ? 2 : 3) || b.rows < (chess ? 2 : 3) || b.cols > 100 || b.rows > 100)
-    throw RenderError(chess ? "a chessboard needs 2..100 inner corners per side"
+    throw BoardError(chess ? "a chessboard needs 2..100 inner corners per side"
                             : "a ChArUco board needs 3..100 squares per side");
-  if (!(b.square_mm > 0)) throw RenderError("square size must be positive (mm)");
+  if (!(b.square_mm > 0)) throw BoardError("square size must be positive (mm)");
   if (!chess) {
     if (!(b.marker_mm > 0 && b.marker_mm < b.square_mm))
-      throw RenderError("marker size must be positive and smaller than the square (mm)");
+      throw BoardError("marker size must be positive and smaller than the square (mm)");
     auto dict = cv::aruco::getPredefinedDictionary(
         static_cast<cv::aruco::PREDEFINED_DICTIONARY_NAME>(ArucoDictionaryId(b.dictionary)));
     const int needed = b.cols * b.rows / 2;
     if (dict->bytesList.rows < needed)
-      throw RenderError(b.dictionary + " has " + std::to_string(dict->bytesList.rows) +
+      throw BoardError(b.dictionary + " has " + std::to_string(dict->bytesList.rows) +
                         " ids, the board needs " + std::to_string(needed));
   }
 }

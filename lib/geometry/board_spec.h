@@ -1,5 +1,5 @@
-// Planar calibration boards for the virtual rig: a chessboard or a ChArUco board, rendered by
-// CameraRenderer like a marker body (lib/render/renderer.h).
+// Planar calibration boards: a chessboard or a ChArUco board, their frame and corners. Rendered
+// by CameraRenderer like a marker body (lib/render/renderer.h), detected by lib/calib/board.h.
 //
 // Board frame (OpenCV's): x right, y down on the printed face, z into the board (the printed
 // face looks toward -z), mm. A board at identity orientation in front of the left camera is seen
@@ -16,7 +16,16 @@
 #include <string>
 #include <vector>
 
+#include "core/error.h"
+
 namespace sg {
+
+class BoardError : public Error {
+ public:
+  explicit BoardError(const std::string& what,
+                      ErrorCategory category = ErrorCategory::kConfiguration, int os_error = 0)
+      : Error(category, what, os_error) {}
+};
 
 struct BoardSpec {
   enum class Kind { kChessboard, kCharuco };
@@ -30,9 +39,9 @@ struct BoardSpec {
 
 // "chessboard:COLSxROWS:SQUARE_MM" (inner corners, e.g. chessboard:9x6:25) or
 // "charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT]" (squares, e.g. charuco:10x7:30:22).
-// Throws RenderError naming the spec and the problem.
+// Throws BoardError naming the spec and the problem.
 BoardSpec ParseBoardSpec(const std::string& spec);
-// Throws RenderError if the board cannot exist (sizes, too few ids in the dictionary).
+// Throws BoardError if the board cannot exist (sizes, too few ids in the dictionary).
 void ValidateBoard(const BoardSpec& board);
 
 // The corners a detector reports, in the board frame (mm): chessboard inner corners row by row,

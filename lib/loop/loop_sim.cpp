@@ -1,4 +1,4 @@
-#include "rsi/loop_sim.h"
+#include "loop/loop_sim.h"
 
 #include "filter/pose_filter.h"
 #include "robot/answerer.h"
