@@ -52,7 +52,7 @@
 #include "geometry/camera_model.h"
 #include "sgerror.h"
 #include "sgposequery.h"
-#include "sgstereoheads.h"
+#include "sgstereoinput.h"
 #include "vision/stereo_detector.h"
 #include "vision/stereo_pairing.h"
 
@@ -61,7 +61,6 @@ GST_DEBUG_CATEGORY_STATIC(gst_aruco_stereo_debug);
 
 namespace {
 
-constexpr guint64 kDefaultTolerance = 5 * GST_MSECOND;
 constexpr guint64 kDefaultProcessingLatency = 15 * GST_MSECOND;
 constexpr guint kDefaultStatsInterval = 1000;  // ms
 
@@ -71,27 +70,20 @@ struct State {
   sg::DetectorConfig config;  // all but dictionary and ids, which are kept as the user wrote them
   std::string dictionary = sg::DetectorConfig().dictionary;
   std::string ids;
-  std::string calibration_path;
-  guint64 tolerance = kDefaultTolerance;
   guint64 processing_latency = kDefaultProcessingLatency;
   guint stats_interval_ms = kDefaultStatsInterval;
   bool dirty = true;  // detector must be rebuilt from the properties
 
+  // The two camera pads, pairing, caps checks, calibration (tolerance and calibration_path are
+  // properties, under the object lock).
+  SgStereoInput stereo;
+
   // Streaming thread only.
   std::unique_ptr<sg::StereoDetector> detector;
-  std::optional<sg::StereoCalibration> calibration;
-  sg::StereoPairer pairer;
-  GstVideoInfo info[2];
-  bool have_info[2] = {false, false};
-  bool reported_caps[2] = {false, false};
   bool warned_bad_frame[2] = {false, false};
   bool eos_reported = false;
-  bool caps_failed = false;  // refused caps reached us: stop the stream
-  bool warned_tolerance = false;
   GstClockTime last_out_pts = GST_CLOCK_TIME_NONE;
   guint64 sequence = 0;
-  GstClockTime last_t[2] = {GST_CLOCK_TIME_NONE, GST_CLOCK_TIME_NONE};
-  GstClockTime observed_period = GST_CLOCK_TIME_NONE;
   // Stats since the last message.
   GstClockTime stats_since = GST_CLOCK_TIME_NONE;
   double sum_ms[2] = {0, 0}, sum_cpu_ms = 0, sum_pair_ms = 0, max_pair_ms = 0;
@@ -99,14 +91,13 @@ struct State {
   guint64 n_views[2] = {0, 0}, n_tracked[2] = {0, 0}, n_pairs_interval = 0;
 
   // Counters (read by property getters from any thread).
-  std::atomic<guint64> pairs{0}, singles{0}, timeouts{0}, dropped[2]{{0}, {0}};
+  std::atomic<guint64> pairs{0}, singles{0};
 };
 
 }  // namespace
 
 struct _GstArucoStereo {
   GstAggregator parent;
-  GstAggregatorPad *pads[2];  // sink_left, sink_right
   State *state;
 };
 
@@ -131,14 +122,6 @@ enum {
   PROP_TIMEOUTS,
 };
 
-#define SINK_CAPS                       \
-  "video/x-raw, format=(string)GRAY8, " \
-  "width=(int)[1, MAX], height=(int)[1, MAX], framerate=(fraction)[0/1, MAX]"
-
-static GstStaticPadTemplate sink_left_template =
-    GST_STATIC_PAD_TEMPLATE("sink_left", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS(SINK_CAPS));
-static GstStaticPadTemplate sink_right_template =
-    GST_STATIC_PAD_TEMPLATE("sink_right", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS(SINK_CAPS));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE(
     "src", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-aruco-stereo"));
 
@@ -167,16 +150,12 @@ static GType gst_aruco_stereo_corner_refinement_get_type(void) {
 G_DEFINE_TYPE(GstArucoStereo, gst_aruco_stereo, GST_TYPE_AGGREGATOR);
 GST_ELEMENT_REGISTER_DEFINE(arucostereo, "arucostereo", GST_RANK_NONE, GST_TYPE_ARUCO_STEREO);
 
-static const char *ViewName(int v) { return v == 0 ? "sink_left" : "sink_right"; }
-
-static int PadIndex(GstArucoStereo *self, GstAggregatorPad *pad) {
-  return pad == self->pads[0] ? 0 : pad == self->pads[1] ? 1 : -1;
-}
+static const char *ViewName(int v) { return SgStereoInput::ViewName(v); }
 
 // Our own latency: the wait for a partner frame plus the detection time.
 static void UpdateLatency(GstArucoStereo *self) {
   GST_OBJECT_LOCK(self);
-  const GstClockTime lat = self->state->tolerance + self->state->processing_latency;
+  const GstClockTime lat = self->state->stereo.tolerance + self->state->processing_latency;
   GST_OBJECT_UNLOCK(self);
   gst_aggregator_set_latency(GST_AGGREGATOR(self), lat, lat);
 }
@@ -206,8 +185,8 @@ static bool EnsureDetector(GstArucoStereo *self, bool at_start) {
       throw std::invalid_argument(std::string("ids: ") + e.what());
     }
     sg::DetectorConfig left = cfg, right = cfg;
-    if (st->calibration) {
-      sg::StereoCamera cam(*st->calibration);
+    if (const sg::StereoCalibration *calibration = st->stereo.calibration()) {
+      sg::StereoCamera cam(*calibration);
       left.lens = cam.left();
       right.lens = cam.right();
     }
@@ -235,9 +214,9 @@ static void PostStats(GstArucoStereo *self, GstClockTime now, bool final_) {
   GstStructure *s = gst_structure_new(
       "arucostereo-stats", "running-time", G_TYPE_UINT64, now, "final", G_TYPE_BOOLEAN, final_,
       "pairs", G_TYPE_UINT64, st->pairs.load(), "single-views", G_TYPE_UINT64, st->singles.load(),
-      "dropped-left", G_TYPE_UINT64, st->dropped[0].load(), "dropped-right", G_TYPE_UINT64,
-      st->dropped[1].load(), "timeouts", G_TYPE_UINT64, st->timeouts.load(), "left-ms",
-      G_TYPE_DOUBLE, mean(st->sum_ms[0], st->n_views[0]), "right-ms", G_TYPE_DOUBLE,
+      "dropped-left", G_TYPE_UINT64, st->stereo.dropped[0].load(), "dropped-right", G_TYPE_UINT64,
+      st->stereo.dropped[1].load(), "timeouts", G_TYPE_UINT64, st->stereo.timeouts.load(),
+      "left-ms", G_TYPE_DOUBLE, mean(st->sum_ms[0], st->n_views[0]), "right-ms", G_TYPE_DOUBLE,
       mean(st->sum_ms[1], st->n_views[1]), "pair-ms", G_TYPE_DOUBLE,
       mean(st->sum_pair_ms, st->n_pairs_interval), "pair-ms-max", G_TYPE_DOUBLE, st->max_pair_ms,
       "pair-cpu-ms", G_TYPE_DOUBLE, mean(st->sum_cpu_ms, st->n_pairs_interval), "rejected",
@@ -250,13 +229,6 @@ static void PostStats(GstArucoStereo *self, GstClockTime now, bool final_) {
   st->rejected = 0;
   st->n_views[0] = st->n_views[1] = st->n_tracked[0] = st->n_tracked[1] = 0;
   st->n_pairs_interval = 0;
-}
-
-static GstClockTime FramePeriod(State *st) {
-  const GstClockTime caps_period = sg_stereo_caps_period(st->info, st->have_info);
-  if (GST_CLOCK_TIME_IS_VALID(caps_period)) return caps_period;
-  if (GST_CLOCK_TIME_IS_VALID(st->observed_period)) return st->observed_period;
-  return MAX(st->tolerance, GST_MSECOND);
 }
 
 // Detects in the frames given (null = view absent) and pushes one x-aruco-stereo buffer.
@@ -272,7 +244,8 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
     views[v]->pts_ns = t[v];
     if (GST_BUFFER_FLAG_IS_SET(buf[v], GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(buf[v]) == 0)
       continue;  // a gap: no picture for this view
-    if (!st->have_info[v] || !gst_video_frame_map(&frame[v], &st->info[v], buf[v], GST_MAP_READ)) {
+    const GstVideoInfo *info = st->stereo.info(v);
+    if (!info || !gst_video_frame_map(&frame[v], info, buf[v], GST_MAP_READ)) {
       if (!st->warned_bad_frame[v]) {
         GST_ELEMENT_WARNING(self, STREAM, FORMAT,
                             ("%s: a %" G_GSIZE_FORMAT "-byte buffer is not a frame of the "
@@ -312,14 +285,14 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
   }
   const int ref = buf[0] ? 0 : 1;
   const GstClockTime pts = t[ref];
-  const GstClockTime period = FramePeriod(st);
+  const GstClockTime period = st->stereo.Period();
   obs.pts_ns = pts;
   st->last_out_pts = pts;
   obs.sequence = st->sequence++;
-  const int sized = st->have_info[ref] ? ref : (st->have_info[1 - ref] ? 1 - ref : -1);
+  const int sized = st->stereo.SizedView(ref);
   if (sized >= 0) {
-    obs.width = GST_VIDEO_INFO_WIDTH(&st->info[sized]);
-    obs.height = GST_VIDEO_INFO_HEIGHT(&st->info[sized]);
+    obs.width = GST_VIDEO_INFO_WIDTH(st->stereo.info(sized));
+    obs.height = GST_VIDEO_INFO_HEIGHT(st->stereo.info(sized));
   }
   const std::vector<uint8_t> bytes = sg::Encode(obs);
   GstBuffer *out = gst_buffer_new_memdup(bytes.data(), bytes.size());
@@ -328,10 +301,7 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
   GST_BUFFER_OFFSET(out) = obs.sequence;
   GST_BUFFER_OFFSET_END(out) = obs.sequence + 1;
 
-  const bool present[2] = {buf[0] != nullptr, buf[1] != nullptr};
-  const uint64_t times[2] = {t[0], t[1]};
-  st->pairer.Emitted(present, times);
-  if (present[0] && present[1])
+  if (buf[0] && buf[1])
     st->pairs++;
   else
     st->singles++;
@@ -357,173 +327,32 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
 static GstFlowReturn Aggregate(GstAggregator *agg, gboolean timeout) {
   GstArucoStereo *self = GST_ARUCO_STEREO(agg);
   State *st = self->state;
-  if (st->caps_failed) return GST_FLOW_NOT_NEGOTIATED;
+  if (st->stereo.caps_failed()) return GST_FLOW_NOT_NEGOTIATED;
   if (!EnsureDetector(self, false)) return GST_FLOW_ERROR;
-  GST_OBJECT_LOCK(self);
-  st->pairer.set_tolerance(st->tolerance);
-  GST_OBJECT_UNLOCK(self);
-  for (;;) {
-    sg::PairHeads heads;
-    GstBuffer *head[2];
-    const int untimed = sg_stereo_heads_peek(self->pads, timeout, &heads, head);
-    if (untimed >= 0) {  // no time (or outside the segment): cannot pair, dropped
-      GST_DEBUG_OBJECT(self, "%s: dropped a buffer without a running time", ViewName(untimed));
-      st->dropped[untimed]++;
-      continue;
-    }
-    const sg::PairDecision d = st->pairer.Decide(heads);
-    switch (d.action) {
-      case sg::PairAction::kWait:
-        sg_stereo_heads_release(head);
-        return GST_FLOW_OK;
-      case sg::PairAction::kEos:
-        if (!st->eos_reported) PostStats(self, st->last_out_pts, true);
-        st->eos_reported = true;
-        return GST_FLOW_EOS;
-      case sg::PairAction::kAdvance: {
-        // Live deadline passed with no frame at all: emit nothing, move the deadline on.
-        st->timeouts++;
-        sg_aggregator_advance_by(GST_AGGREGATOR(self), FramePeriod(st));
-        return GST_FLOW_OK;
-      }
-      case sg::PairAction::kDrop:
-        GST_DEBUG_OBJECT(self, "%s: dropping unmatched frame at %" GST_TIME_FORMAT,
-                         ViewName(d.view), GST_TIME_ARGS(heads.t[d.view]));
-        sg_stereo_heads_release(head);
-        gst_aggregator_pad_drop_buffer(self->pads[d.view]);
-        st->dropped[d.view]++;
-        continue;
-      case sg::PairAction::kPair:
-      case sg::PairAction::kSingle: {
-        GstBuffer *use[2] = {head[0], head[1]};
-        if (d.action == sg::PairAction::kSingle) {
-          const int other = 1 - d.view;
-          if (use[other]) gst_buffer_unref(use[other]);
-          use[other] = nullptr;
-          if (timeout) st->timeouts++;
-        }
-        const GstClockTime t[2] = {heads.t[0], heads.t[1]};
-        for (int v = 0; v < 2; ++v) {
-          if (!use[v]) continue;
-          if (GST_CLOCK_TIME_IS_VALID(st->last_t[v]) && t[v] > st->last_t[v]) {
-            const GstClockTime dt = t[v] - st->last_t[v];
-            if (!GST_CLOCK_TIME_IS_VALID(st->observed_period) || dt < st->observed_period)
-              st->observed_period = dt;
-          }
-          st->last_t[v] = t[v];
-        }
-        GstFlowReturn ret = EmitPair(self, use, t);
-        for (int v = 0; v < 2; ++v) {
-          if (!use[v]) continue;
-          gst_aggregator_pad_drop_buffer(self->pads[v]);
-          gst_buffer_unref(use[v]);
-        }
-        return ret;
-      }
-    }
+  SgStereoPair pair;
+  switch (st->stereo.Next(agg, timeout, &pair)) {
+    case SgStereoStep::kWait:
+    case SgStereoStep::kTimeout:
+      return GST_FLOW_OK;
+    case SgStereoStep::kEos:
+      if (!st->eos_reported) PostStats(self, st->last_out_pts, true);
+      st->eos_reported = true;
+      return GST_FLOW_EOS;
+    case SgStereoStep::kPair:
+      break;
   }
-}
-
-// What is wrong with CAPS on pad V ("" if nothing); fills INFO.
-static std::string CapsProblem(GstArucoStereo *self, int v, GstCaps *caps, GstVideoInfo *info) {
-  State *st = self->state;
-  if (!gst_video_info_from_caps(info, caps) ||
-      GST_VIDEO_INFO_FORMAT(info) != GST_VIDEO_FORMAT_GRAY8) {
-    gchar *c = gst_caps_to_string(caps);
-    std::string why = std::string(ViewName(v)) +
-                      ": arucostereo needs video/x-raw,format=GRAY8, got " + c +
-                      " (insert 'videoconvert ! video/x-raw,format=GRAY8' before the pad)";
-    g_free(c);
-    return why;
-  }
-  const int w = GST_VIDEO_INFO_WIDTH(info), h = GST_VIDEO_INFO_HEIGHT(info);
-  const int o = 1 - v;
-  GST_OBJECT_LOCK(self);
-  const bool other = st->have_info[o];
-  const int ow = GST_VIDEO_INFO_WIDTH(&st->info[o]), oh = GST_VIDEO_INFO_HEIGHT(&st->info[o]);
-  const std::string path = st->calibration_path;
-  GST_OBJECT_UNLOCK(self);
-  if (other && (ow != w || oh != h)) {
-    return std::string("the cameras differ in size: ") + ViewName(o) + " is " + std::to_string(ow) +
-           "x" + std::to_string(oh) + ", " + ViewName(v) + " is " + std::to_string(w) + "x" +
-           std::to_string(h) + " (both views of a stereo pair must have the calibrated image size)";
-  }
-  if (st->calibration) {
-    const std::string why = sg::CheckImageSize(*st->calibration, w, h);
-    if (!why.empty())
-      return std::string(ViewName(v)) + ": calibration " + path +
-             " does not fit the video: " + why +
-             " (use the calibration of these cameras at this resolution)";
-  }
-  return "";
+  GstFlowReturn ret = EmitPair(self, pair.buf, pair.t);
+  st->stereo.Consume(&pair);
+  return ret;
 }
 
 static gboolean SinkEvent(GstAggregator *agg, GstAggregatorPad *pad, GstEvent *event) {
-  GstArucoStereo *self = GST_ARUCO_STEREO(agg);
-  State *st = self->state;
-  const int v = PadIndex(self, pad);
-  if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && v >= 0) {
-    GstCaps *caps;
-    gst_event_parse_caps(event, &caps);
-    GstVideoInfo info;
-    const std::string why = CapsProblem(self, v, caps, &info);
-    if (!why.empty()) {
-      // Normally refused at accept-caps already; this is the serialized path's backstop.
-      if (!st->reported_caps[v])
-        GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", why.c_str()), (NULL));
-      st->reported_caps[v] = true;
-      st->caps_failed = true;
-      gst_event_unref(event);
-      return FALSE;
-    }
-    GST_OBJECT_LOCK(self);
-    st->info[v] = info;
-    st->have_info[v] = true;
-    GST_OBJECT_UNLOCK(self);
-    GST_INFO_OBJECT(self, "%s: %dx%d GRAY8", ViewName(v), GST_VIDEO_INFO_WIDTH(&info),
-                    GST_VIDEO_INFO_HEIGHT(&info));
-    if (GST_VIDEO_INFO_FPS_N(&info) > 0) {
-      const GstClockTime period = gst_util_uint64_scale_int(GST_SECOND, GST_VIDEO_INFO_FPS_D(&info),
-                                                            GST_VIDEO_INFO_FPS_N(&info));
-      GST_OBJECT_LOCK(self);
-      const GstClockTime tol = st->tolerance;
-      GST_OBJECT_UNLOCK(self);
-      if (2 * tol >= period && !st->warned_tolerance) {
-        // Then a frame could pair with its partner's neighbour.
-        st->warned_tolerance = true;
-        GST_ELEMENT_WARNING(self, STREAM, FORMAT,
-                            ("tolerance %" GST_TIME_FORMAT " is not below half the frame period "
-                             "%" GST_TIME_FORMAT ": frames of different exposures may pair",
-                             GST_TIME_ARGS(tol), GST_TIME_ARGS(period)),
-                            ("set tolerance below %" G_GUINT64_FORMAT " ns", period / 2));
-      }
-    }
-  }
+  if (GST_ARUCO_STEREO(agg)->state->stereo.RefuseCapsEvent(agg, pad, event)) return FALSE;
   return GST_AGGREGATOR_CLASS(parent_class)->sink_event(agg, pad, event);
 }
 
 static gboolean SinkQuery(GstAggregator *agg, GstAggregatorPad *pad, GstQuery *query) {
-  GstArucoStereo *self = GST_ARUCO_STEREO(agg);
-  const int v = PadIndex(self, pad);
-  if (GST_QUERY_TYPE(query) == GST_QUERY_ACCEPT_CAPS && v >= 0) {
-    GstCaps *caps;
-    gst_query_parse_accept_caps(query, &caps);
-    GstCaps *templ = gst_pad_get_pad_template_caps(GST_PAD(pad));
-    gboolean ok = gst_caps_is_subset(caps, templ);
-    gst_caps_unref(templ);
-    if (gst_caps_is_fixed(caps)) {
-      GstVideoInfo info;
-      const std::string why = CapsProblem(self, v, caps, &info);
-      ok = ok && why.empty();
-      if (!ok && !self->state->reported_caps[v]) {
-        // Upstream insists on caps we cannot use: say so once, clearly.
-        self->state->reported_caps[v] = true;
-        GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", why.c_str()), (NULL));
-      }
-    }
-    gst_query_set_accept_caps_result(query, ok);
-    return TRUE;
-  }
+  if (GST_ARUCO_STEREO(agg)->state->stereo.AnswerAcceptCaps(agg, pad, query)) return TRUE;
   return GST_AGGREGATOR_CLASS(parent_class)->sink_query(agg, pad, query);
 }
 
@@ -533,7 +362,7 @@ static GstFlowReturn gst_aruco_stereo_update_src_caps(GstAggregator *agg, GstCap
   *ret = gst_caps_new_empty_simple(sg::kArucoStereoCaps);
   // The left camera's image size and frame rate travel on: stereotriangulate checks the size
   // against the calibration, posefilter re-times poses onto the frame grid (dejitter).
-  GstCaps *in = gst_pad_get_current_caps(GST_PAD(self->pads[0]));
+  GstCaps *in = gst_pad_get_current_caps(GST_PAD(self->state->stereo.pad(0)));
   if (in && !gst_caps_is_empty(in)) {
     const GstStructure *s = gst_caps_get_structure(in, 0);
     gint w = 0, h = 0, num = 0, den = 0;
@@ -550,31 +379,18 @@ static gboolean Start(GstAggregator *agg) {
   GstArucoStereo *self = GST_ARUCO_STEREO(agg);
   State *st = self->state;
   GST_OBJECT_LOCK(self);
-  const std::string path = st->calibration_path;
   st->dirty = true;
   GST_OBJECT_UNLOCK(self);
-  st->calibration.reset();
-  if (!path.empty()) {
-    try {
-      st->calibration = sg::LoadStereoCalibration(path);
-    } catch (const std::exception &e) {
-      SG_ELEMENT_EXCEPTION(self, e, NULL,
-                           "the 'calibration' property names a stereo calibration YAML "
-                           "(M1 D1 M2 D2 R T image_width image_height)");
-      return FALSE;
-    }
-  }
-  st->have_info[0] = st->have_info[1] = false;
-  st->reported_caps[0] = st->reported_caps[1] = false;
+  if (!st->stereo.Start(agg,
+                        "the 'calibration' property names a stereo calibration YAML "
+                        "(M1 D1 M2 D2 R T image_width image_height)"))
+    return FALSE;
   st->warned_bad_frame[0] = st->warned_bad_frame[1] = false;
-  st->pairer.Reset();
   st->eos_reported = false;
-  st->caps_failed = false;
-  st->warned_tolerance = false;
   st->last_out_pts = GST_CLOCK_TIME_NONE;
   st->sequence = 0;
-  st->last_t[0] = st->last_t[1] = st->observed_period = st->stats_since = GST_CLOCK_TIME_NONE;
-  st->pairs = st->singles = st->timeouts = st->dropped[0] = st->dropped[1] = 0;
+  st->stats_since = GST_CLOCK_TIME_NONE;
+  st->pairs = st->singles = 0;
   if (!EnsureDetector(self, true)) return FALSE;
   UpdateLatency(self);
   return TRUE;
@@ -603,15 +419,15 @@ static gboolean gst_aruco_stereo_start(GstAggregator *agg) {
 static gboolean gst_aruco_stereo_stop(GstAggregator *agg) {
   GstArucoStereo *self = GST_ARUCO_STEREO(agg);
   self->state->detector.reset();
+  self->state->stereo.Stop();
   return TRUE;
 }
 
 static GstFlowReturn gst_aruco_stereo_flush(GstAggregator *agg) {
   GstArucoStereo *self = GST_ARUCO_STEREO(agg);
   State *st = self->state;
-  st->pairer.Reset();
+  st->stereo.Flush();
   st->eos_reported = false;
-  st->last_t[0] = st->last_t[1] = GST_CLOCK_TIME_NONE;
   if (st->detector) st->detector->ResetTracking();
   return GST_FLOW_OK;
 }
@@ -635,7 +451,7 @@ static void gst_aruco_stereo_set_property(GObject *object, guint prop_id, const 
       break;
     }
     case PROP_TOLERANCE:
-      st->tolerance = g_value_get_uint64(value);
+      st->stereo.tolerance = g_value_get_uint64(value);
       latency = true;
       break;
     case PROP_CORNER_REFINEMENT:
@@ -643,7 +459,7 @@ static void gst_aruco_stereo_set_property(GObject *object, guint prop_id, const 
       break;
     case PROP_CALIBRATION: {
       const char *s = g_value_get_string(value);
-      st->calibration_path = s ? s : "";
+      st->stereo.calibration_path = s ? s : "";
       break;
     }
     case PROP_TRACKING:
@@ -692,13 +508,13 @@ static void gst_aruco_stereo_get_property(GObject *object, guint prop_id, GValue
       g_value_set_string(value, st->ids.c_str());
       break;
     case PROP_TOLERANCE:
-      g_value_set_uint64(value, st->tolerance);
+      g_value_set_uint64(value, st->stereo.tolerance);
       break;
     case PROP_CORNER_REFINEMENT:
       g_value_set_enum(value, static_cast<gint>(c.refinement));
       break;
     case PROP_CALIBRATION:
-      g_value_set_string(value, st->calibration_path.c_str());
+      g_value_set_string(value, st->stereo.calibration_path.c_str());
       break;
     case PROP_TRACKING:
       g_value_set_boolean(value, c.tracking);
@@ -728,13 +544,13 @@ static void gst_aruco_stereo_get_property(GObject *object, guint prop_id, GValue
       g_value_set_uint64(value, st->singles.load());
       break;
     case PROP_DROPPED_LEFT:
-      g_value_set_uint64(value, st->dropped[0].load());
+      g_value_set_uint64(value, st->stereo.dropped[0].load());
       break;
     case PROP_DROPPED_RIGHT:
-      g_value_set_uint64(value, st->dropped[1].load());
+      g_value_set_uint64(value, st->stereo.dropped[1].load());
       break;
     case PROP_TIMEOUTS:
-      g_value_set_uint64(value, st->timeouts.load());
+      g_value_set_uint64(value, st->stereo.timeouts.load());
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, prop_id, pspec);
@@ -781,7 +597,7 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
       g_param_spec_uint64("tolerance", "Tolerance",
                           "Largest running-time difference of two frames that form a pair (ns); "
                           "keep it below half the frame period",
-                          0, G_MAXUINT64, kDefaultTolerance, rw));
+                          0, G_MAXUINT64, SgStereoInput::kDefaultTolerance, rw));
   g_object_class_install_property(
       gobject_class, PROP_CORNER_REFINEMENT,
       g_param_spec_enum("corner-refinement", "Corner refinement", "Sub-pixel corner method",
@@ -854,10 +670,7 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
       g_param_spec_uint64("timeouts", "Timeouts", "Live timeouts (a camera did not deliver)", 0,
                           G_MAXUINT64, 0, ro));
 
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &sink_left_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &sink_right_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
+  SgStereoInput::AddPadTemplates(element_class);
   gst_element_class_add_static_pad_template_with_gtype(element_class, &src_template,
                                                        GST_TYPE_AGGREGATOR_PAD);
   gst_element_class_set_static_metadata(
@@ -881,15 +694,5 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
 
 static void gst_aruco_stereo_init(GstArucoStereo *self) {
   self->state = new State();
-  GstStaticPadTemplate *templs[2] = {&sink_left_template, &sink_right_template};
-  for (int v = 0; v < 2; ++v) {
-    GstPadTemplate *templ = gst_static_pad_template_get(templs[v]);
-    self->pads[v] =
-        GST_AGGREGATOR_PAD(g_object_new(GST_TYPE_AGGREGATOR_PAD, "name", templs[v]->name_template,
-                                        "direction", GST_PAD_SINK, "template", templ, nullptr));
-    gst_object_unref(templ);
-    gst_element_add_pad(GST_ELEMENT(self), GST_PAD(self->pads[v]));
-  }
-  // No live deadline before the first frame: the first pair's time starts the output.
-  g_object_set(self, "start-time-selection", GST_AGGREGATOR_START_TIME_SELECTION_FIRST, nullptr);
+  self->state->stereo.Init(GST_AGGREGATOR(self));
 }

@@ -53,7 +53,8 @@
 #include "geometry/calibration.h"
 #include "sgerror.h"
 #include "sgposequery.h"
-#include "sgstereoheads.h"
+#include "sgstereoinput.h"
+#include "vision/marker_detector.h"
 #include "vision/preview.h"
 #include "vision/stereo_pairing.h"
 
@@ -63,8 +64,8 @@ GST_DEBUG_CATEGORY_STATIC(gst_stereo_preview_debug);
 namespace {
 
 constexpr int kDefaultWidth = 1280;
-constexpr guint64 kDefaultTolerance = 5 * GST_MSECOND;
-constexpr double kDefaultRoiMargin = 64;
+// arucostereo's default, so that the region drawn is the one searched.
+const double kDefaultRoiMargin = sg::DetectorConfig().roi_margin_px;
 
 enum Side { kObs = 0, kPose = 1 };
 
@@ -73,15 +74,12 @@ struct State {
   // Properties (GST_OBJECT_LOCK).
   int width = kDefaultWidth;
   std::string status;
-  std::string calibration_path;
-  guint64 tolerance = kDefaultTolerance;
   double roi_margin = kDefaultRoiMargin;
+  // The two camera pads, pairing, caps checks, calibration (tolerance and calibration_path are
+  // properties, under the object lock).
+  SgStereoInput stereo;
 
   // Streaming thread only.
-  std::optional<sg::StereoCalibration> calibration;
-  sg::StereoPairer pairer;
-  GstVideoInfo info[2];
-  bool have_info[2] = {false, false};
   bool pose_is_state = false;  // sink_pose carries application/x-pose-state
   bool have_obs = false, have_pose = false;
   sg::StereoObservation obs;
@@ -98,7 +96,6 @@ struct State {
 
 struct _GstStereoPreview {
   GstAggregator parent;
-  GstAggregatorPad *pads[2];  // sink_left, sink_right
   GstAggregatorPad *side[2];  // sink_obs, sink_pose (request pads, may be null)
   State *state;
 };
@@ -114,14 +111,6 @@ enum {
   PROP_BAD_BUFFERS,
 };
 
-#define VIEW_CAPS                       \
-  "video/x-raw, format=(string)GRAY8, " \
-  "width=(int)[1, MAX], height=(int)[1, MAX], framerate=(fraction)[0/1, MAX]"
-
-static GstStaticPadTemplate sink_left_template =
-    GST_STATIC_PAD_TEMPLATE("sink_left", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS(VIEW_CAPS));
-static GstStaticPadTemplate sink_right_template =
-    GST_STATIC_PAD_TEMPLATE("sink_right", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS(VIEW_CAPS));
 static GstStaticPadTemplate sink_obs_template = GST_STATIC_PAD_TEMPLATE(
     "sink_obs", GST_PAD_SINK, GST_PAD_REQUEST, GST_STATIC_CAPS("application/x-aruco-stereo"));
 static GstStaticPadTemplate sink_pose_template =
@@ -136,15 +125,9 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE(
 G_DEFINE_TYPE(GstStereoPreview, gst_stereo_preview, GST_TYPE_AGGREGATOR);
 GST_ELEMENT_REGISTER_DEFINE(stereopreview, "stereopreview", GST_RANK_NONE, GST_TYPE_STEREO_PREVIEW);
 
-static const char *ViewName(int v) { return v == 0 ? "sink_left" : "sink_right"; }
-
 static GstClockTime RunningTime(GstAggregatorPad *pad, GstBuffer *buf) {
   if (!GST_BUFFER_PTS_IS_VALID(buf)) return GST_CLOCK_TIME_NONE;
   return gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(buf));
-}
-
-static GstClockTime FramePeriod(State *st) {
-  return sg_stereo_caps_period(st->info, st->have_info);
 }
 
 // Decodes one side-pad buffer into the state; a bad buffer is warned about once and skipped.
@@ -217,9 +200,8 @@ static bool EnsureOutputCaps(GstStereoPreview *self, int vw, int vh) {
   GST_OBJECT_UNLOCK(self);
   int ow, oh;
   sg::PreviewSize(vw, vh, width, &ow, &oh);
-  const int ref = st->have_info[0] ? 0 : 1;
-  const int fps_n = GST_VIDEO_INFO_FPS_N(&st->info[ref]),
-            fps_d = GST_VIDEO_INFO_FPS_D(&st->info[ref]);
+  const GstVideoInfo *ref = st->stereo.info(st->stereo.SizedView());
+  const int fps_n = GST_VIDEO_INFO_FPS_N(ref), fps_d = GST_VIDEO_INFO_FPS_D(ref);
   if (st->have_out && GST_VIDEO_INFO_WIDTH(&st->out_info) == ow &&
       GST_VIDEO_INFO_HEIGHT(&st->out_info) == oh && GST_VIDEO_INFO_FPS_N(&st->out_info) == fps_n &&
       GST_VIDEO_INFO_FPS_D(&st->out_info) == fps_d)
@@ -241,9 +223,10 @@ static bool EnsureOutputCaps(GstStereoPreview *self, int vw, int vh) {
 static bool CopyView(State *st, int v, GstBuffer *buf) {
   sg::PreviewFrame &f = st->input.view[v];
   f.width = f.height = 0;
-  if (!buf || !st->have_info[v] || GST_BUFFER_FLAG_IS_SET(buf, GST_BUFFER_FLAG_GAP)) return false;
+  const GstVideoInfo *info = st->stereo.info(v);
+  if (!buf || !info || GST_BUFFER_FLAG_IS_SET(buf, GST_BUFFER_FLAG_GAP)) return false;
   GstVideoFrame frame;
-  if (!gst_video_frame_map(&frame, &st->info[v], buf, GST_MAP_READ)) return false;
+  if (!gst_video_frame_map(&frame, info, buf, GST_MAP_READ)) return false;
   const int w = GST_VIDEO_FRAME_WIDTH(&frame), h = GST_VIDEO_FRAME_HEIGHT(&frame);
   const int stride = GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0);
   const auto *src = static_cast<const uint8_t *>(GST_VIDEO_FRAME_PLANE_DATA(&frame, 0));
@@ -260,10 +243,10 @@ static GstFlowReturn EmitFrame(GstStereoPreview *self, GstBuffer *buf[2], GstClo
   State *st = self->state;
   bool any = false;
   for (int v = 0; v < 2; ++v) any |= CopyView(st, v, buf[v]);
-  const int sized = st->have_info[0] ? 0 : (st->have_info[1] ? 1 : -1);
+  const int sized = st->stereo.SizedView();
   if (sized < 0) return GST_FLOW_OK;  // no caps yet: nothing to size the output by
-  const int vw = GST_VIDEO_INFO_WIDTH(&st->info[sized]),
-            vh = GST_VIDEO_INFO_HEIGHT(&st->info[sized]);
+  const int vw = GST_VIDEO_INFO_WIDTH(st->stereo.info(sized)),
+            vh = GST_VIDEO_INFO_HEIGHT(st->stereo.info(sized));
   if (!any) {
     // Both views gaps: draw a blank canvas of the right size so the output keeps its pace.
     st->input.view[0].width = vw;
@@ -282,7 +265,7 @@ static GstFlowReturn EmitFrame(GstStereoPreview *self, GstBuffer *buf[2], GstClo
   if (st->have_obs) in.obs = st->obs;
   in.have_pose = st->have_pose;
   if (st->have_pose) in.pose = st->pose;
-  in.calib = st->calibration ? &*st->calibration : nullptr;
+  in.calib = st->stereo.calibration();
   char head[160];
   std::snprintf(head, sizeof head, "t %" GST_TIME_FORMAT "  frame %" G_GUINT64_FORMAT "%s%s%s",
                 GST_TIME_ARGS(t), st->frames, st->have_pose && st->pose_is_state ? "  filter " : "",
@@ -309,12 +292,11 @@ static GstFlowReturn EmitFrame(GstStereoPreview *self, GstBuffer *buf[2], GstClo
   cv::cvtColor(bgr, dst, cv::COLOR_BGR2BGRA);  // BGRx: the fourth byte is padding
   gst_video_frame_unmap(&frame);
 
-  const GstClockTime period = FramePeriod(st);
+  const GstClockTime period = st->stereo.Period();
   GST_BUFFER_PTS(out) = t;
   GST_BUFFER_DURATION(out) = period;
   GST_BUFFER_OFFSET(out) = st->frames++;
-  sg_aggregator_advance_position(GST_AGGREGATOR(self),
-                                 t + (GST_CLOCK_TIME_IS_VALID(period) ? period : 1));
+  sg_aggregator_advance_position(GST_AGGREGATOR(self), t + period);
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(t));
   return gst_aggregator_finish_buffer(GST_AGGREGATOR(self), out);
 }
@@ -322,98 +304,42 @@ static GstFlowReturn EmitFrame(GstStereoPreview *self, GstBuffer *buf[2], GstClo
 static GstFlowReturn Aggregate(GstAggregator *agg, gboolean timeout) {
   GstStereoPreview *self = GST_STEREO_PREVIEW(agg);
   State *st = self->state;
-  GST_OBJECT_LOCK(self);
-  st->pairer.set_tolerance(st->tolerance);
-  GST_OBJECT_UNLOCK(self);
-  for (;;) {
-    sg::PairHeads heads;
-    GstBuffer *head[2];
-    const int untimed = sg_stereo_heads_peek(self->pads, timeout, &heads, head);
-    if (untimed >= 0) {
-      GST_DEBUG_OBJECT(self, "%s: dropped a buffer without a running time", ViewName(untimed));
-      continue;
-    }
-    auto release = [&] { sg_stereo_heads_release(head); };
-    const sg::PairDecision d = st->pairer.Decide(heads);
-    switch (d.action) {
-      case sg::PairAction::kWait:
-        release();
-        return GST_FLOW_OK;
-      case sg::PairAction::kEos:
-        release();
-        return GST_FLOW_EOS;
-      case sg::PairAction::kAdvance: {
-        release();
-        const GstClockTime period = FramePeriod(st);
-        sg_aggregator_advance_by(GST_AGGREGATOR(self),
-                                 GST_CLOCK_TIME_IS_VALID(period) ? period : 20 * GST_MSECOND);
-        return GST_FLOW_OK;
-      }
-      case sg::PairAction::kDrop:
-        release();
-        gst_aggregator_pad_drop_buffer(self->pads[d.view]);
-        continue;
-      case sg::PairAction::kPair:
-      case sg::PairAction::kSingle: {
-        GstBuffer *use[2] = {head[0], head[1]};
-        if (d.action == sg::PairAction::kSingle) {
-          const int other = 1 - d.view;
-          if (use[other]) gst_buffer_unref(use[other]);
-          use[other] = nullptr;
-        }
-        const int ref = use[0] ? 0 : 1;
-        const GstClockTime t = heads.t[ref];
-        if (!TakeSidesUpTo(self, t, timeout)) {  // the observation of this pair is on its way
-          for (auto *b : use)
-            if (b) gst_buffer_unref(b);
-          return GST_FLOW_OK;
-        }
-        const bool present[2] = {use[0] != nullptr, use[1] != nullptr};
-        const uint64_t times[2] = {heads.t[0], heads.t[1]};
-        st->pairer.Emitted(present, times);
-        for (int v = 0; v < 2; ++v)
-          if (use[v]) gst_aggregator_pad_drop_buffer(self->pads[v]);
-        GstFlowReturn ret = EmitFrame(self, use, t);
-        for (auto *b : use)
-          if (b) gst_buffer_unref(b);
-        return ret;
-      }
-    }
+  if (st->stereo.caps_failed()) return GST_FLOW_NOT_NEGOTIATED;
+  SgStereoPair pair;
+  switch (st->stereo.Next(agg, timeout, &pair)) {
+    case SgStereoStep::kWait:
+    case SgStereoStep::kTimeout:
+      return GST_FLOW_OK;
+    case SgStereoStep::kEos:
+      return GST_FLOW_EOS;
+    case SgStereoStep::kPair:
+      break;
   }
-}
-
-static int ViewIndex(GstStereoPreview *self, GstAggregatorPad *pad) {
-  return pad == self->pads[0] ? 0 : pad == self->pads[1] ? 1 : -1;
+  const GstClockTime t = pair.t[pair.ref()];
+  if (!TakeSidesUpTo(self, t, timeout)) {  // the observation of this pair is on its way
+    SgStereoInput::Release(&pair);
+    return GST_FLOW_OK;
+  }
+  GstFlowReturn ret = EmitFrame(self, pair.buf, t);
+  st->stereo.Consume(&pair);
+  return ret;
 }
 
 static gboolean SinkEvent(GstAggregator *agg, GstAggregatorPad *pad, GstEvent *event) {
   GstStereoPreview *self = GST_STEREO_PREVIEW(agg);
   State *st = self->state;
-  if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS) {
+  if (st->stereo.RefuseCapsEvent(agg, pad, event)) return FALSE;
+  if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && pad == self->side[kPose]) {
     GstCaps *caps;
     gst_event_parse_caps(event, &caps);
-    const int v = ViewIndex(self, pad);
-    if (v >= 0) {
-      GstVideoInfo info;
-      if (!gst_video_info_from_caps(&info, caps) ||
-          GST_VIDEO_INFO_FORMAT(&info) != GST_VIDEO_FORMAT_GRAY8) {
-        gchar *c = gst_caps_to_string(caps);
-        GST_ELEMENT_ERROR(
-            self, STREAM, FORMAT,
-            ("%s: stereopreview needs video/x-raw,format=GRAY8, got %s", ViewName(v), c),
-            ("insert 'videoconvert ! video/x-raw,format=GRAY8' before the pad"));
-        g_free(c);
-        gst_event_unref(event);
-        return FALSE;
-      }
-      st->info[v] = info;
-      st->have_info[v] = true;
-    } else if (pad == self->side[kPose]) {
-      st->pose_is_state =
-          gst_structure_has_name(gst_caps_get_structure(caps, 0), sg::kPoseStateCaps);
-    }
+    st->pose_is_state = gst_structure_has_name(gst_caps_get_structure(caps, 0), sg::kPoseStateCaps);
   }
   return GST_AGGREGATOR_CLASS(parent_class)->sink_event(agg, pad, event);
+}
+
+static gboolean SinkQuery(GstAggregator *agg, GstAggregatorPad *pad, GstQuery *query) {
+  if (GST_STEREO_PREVIEW(agg)->state->stereo.AnswerAcceptCaps(agg, pad, query)) return TRUE;
+  return GST_AGGREGATOR_CLASS(parent_class)->sink_query(agg, pad, query);
 }
 
 static GstAggregatorPad *CreateNewPad(GstAggregator *agg, GstPadTemplate *templ, const gchar *,
@@ -450,25 +376,13 @@ static void ReleasePad(GstElement *element, GstPad *pad) {
 static gboolean Start(GstAggregator *agg) {
   GstStereoPreview *self = GST_STEREO_PREVIEW(agg);
   State *st = self->state;
-  GST_OBJECT_LOCK(self);
-  const std::string path = st->calibration_path;
-  GST_OBJECT_UNLOCK(self);
-  st->calibration.reset();
-  if (!path.empty()) {
-    try {
-      st->calibration = sg::LoadStereoCalibration(path);
-    } catch (const std::exception &e) {
-      SG_ELEMENT_EXCEPTION(self, e, NULL,
-                           "the 'calibration' property names a stereo calibration YAML "
-                           "(M1 D1 M2 D2 R T image_width image_height); leave it empty for no "
-                           "pose axes");
-      return FALSE;
-    }
-  }
-  st->have_info[0] = st->have_info[1] = false;
+  if (!st->stereo.Start(agg,
+                        "the 'calibration' property names a stereo calibration YAML "
+                        "(M1 D1 M2 D2 R T image_width image_height); leave it empty for no "
+                        "pose axes"))
+    return FALSE;
   st->have_obs = st->have_pose = st->have_out = false;
   st->pose_status = sg::PoseStatus::kInvalid;
-  st->pairer.Reset();
   st->frames = 0;
   GST_OBJECT_LOCK(self);
   st->bad_buffers = 0;
@@ -478,7 +392,7 @@ static gboolean Start(GstAggregator *agg) {
 
 static GstFlowReturn Flush(GstAggregator *agg) {
   State *st = GST_STEREO_PREVIEW(agg)->state;
-  st->pairer.Reset();
+  st->stereo.Flush();
   st->have_obs = st->have_pose = false;
   return GST_FLOW_OK;
 }
@@ -493,12 +407,17 @@ static gboolean gst_stereo_preview_sink_event(GstAggregator *agg, GstAggregatorP
   gboolean ret = FALSE;
   return SG_TRY_ELEMENT(agg, ret = SinkEvent(agg, pad, event)) && ret;
 }
+static gboolean gst_stereo_preview_sink_query(GstAggregator *agg, GstAggregatorPad *pad,
+                                              GstQuery *query) {
+  gboolean ret = FALSE;
+  return SG_TRY_ELEMENT(agg, ret = SinkQuery(agg, pad, query)) && ret;
+}
 static gboolean gst_stereo_preview_start(GstAggregator *agg) {
   gboolean ret = FALSE;
   return SG_TRY_ELEMENT(agg, ret = Start(agg)) && ret;
 }
 static gboolean gst_stereo_preview_stop(GstAggregator *agg) {
-  GST_STEREO_PREVIEW(agg)->state->calibration.reset();
+  GST_STEREO_PREVIEW(agg)->state->stereo.Stop();
   return TRUE;
 }
 static GstFlowReturn gst_stereo_preview_flush(GstAggregator *agg) {
@@ -527,10 +446,10 @@ static void gst_stereo_preview_set_property(GObject *object, guint prop_id, cons
       st->status = g_value_get_string(value) ? g_value_get_string(value) : "";
       break;
     case PROP_CALIBRATION:
-      st->calibration_path = g_value_get_string(value) ? g_value_get_string(value) : "";
+      st->stereo.calibration_path = g_value_get_string(value) ? g_value_get_string(value) : "";
       break;
     case PROP_TOLERANCE:
-      st->tolerance = g_value_get_uint64(value);
+      st->stereo.tolerance = g_value_get_uint64(value);
       break;
     case PROP_ROI_MARGIN:
       st->roi_margin = g_value_get_double(value);
@@ -555,10 +474,10 @@ static void gst_stereo_preview_get_property(GObject *object, guint prop_id, GVal
       g_value_set_string(value, st->status.c_str());
       break;
     case PROP_CALIBRATION:
-      g_value_set_string(value, st->calibration_path.c_str());
+      g_value_set_string(value, st->stereo.calibration_path.c_str());
       break;
     case PROP_TOLERANCE:
-      g_value_set_uint64(value, st->tolerance);
+      g_value_set_uint64(value, st->stereo.tolerance);
       break;
     case PROP_ROI_MARGIN:
       g_value_set_double(value, st->roi_margin);
@@ -619,7 +538,7 @@ static void gst_stereo_preview_class_init(GstStereoPreviewClass *klass) {
       g_param_spec_uint64("tolerance", "Tolerance",
                           "Largest running-time difference (ns) of a left and a right frame "
                           "shown as one pair",
-                          0, G_MAXUINT64, kDefaultTolerance, rw));
+                          0, G_MAXUINT64, SgStereoInput::kDefaultTolerance, rw));
   g_object_class_install_property(
       gobject_class, PROP_ROI_MARGIN,
       g_param_spec_double("roi-margin", "ROI margin",
@@ -638,10 +557,7 @@ static void gst_stereo_preview_class_init(GstStereoPreviewClass *klass) {
                           0, G_MAXUINT64, 0,
                           static_cast<GParamFlags>(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &sink_left_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &sink_right_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
+  SgStereoInput::AddPadTemplates(element_class);
   gst_element_class_add_static_pad_template_with_gtype(element_class, &sink_obs_template,
                                                        GST_TYPE_AGGREGATOR_PAD);
   gst_element_class_add_static_pad_template_with_gtype(element_class, &sink_pose_template,
@@ -657,6 +573,7 @@ static void gst_stereo_preview_class_init(GstStereoPreviewClass *klass) {
 
   agg_class->aggregate = GST_DEBUG_FUNCPTR(gst_stereo_preview_aggregate);
   agg_class->sink_event = GST_DEBUG_FUNCPTR(gst_stereo_preview_sink_event);
+  agg_class->sink_query = GST_DEBUG_FUNCPTR(gst_stereo_preview_sink_query);
   agg_class->start = GST_DEBUG_FUNCPTR(gst_stereo_preview_start);
   agg_class->stop = GST_DEBUG_FUNCPTR(gst_stereo_preview_stop);
   agg_class->flush = GST_DEBUG_FUNCPTR(gst_stereo_preview_flush);
@@ -667,16 +584,5 @@ static void gst_stereo_preview_class_init(GstStereoPreviewClass *klass) {
 static void gst_stereo_preview_init(GstStereoPreview *self) {
   self->state = new State();
   self->side[0] = self->side[1] = nullptr;
-  GstStaticPadTemplate *templs[2] = {&sink_left_template, &sink_right_template};
-  for (int v = 0; v < 2; ++v) {
-    GstPadTemplate *templ = gst_static_pad_template_get(templs[v]);
-    self->pads[v] =
-        GST_AGGREGATOR_PAD(g_object_new(GST_TYPE_AGGREGATOR_PAD, "name", templs[v]->name_template,
-                                        "direction", GST_PAD_SINK, "template", templ, nullptr));
-    gst_object_unref(templ);
-    gst_element_add_pad(GST_ELEMENT(self), GST_PAD(self->pads[v]));
-  }
-  // No live deadline before the first buffer: the first buffer's time starts the output (and an
-  // optional input that never delivers still times out after it: test_live_missing_input).
-  g_object_set(self, "start-time-selection", GST_AGGREGATOR_START_TIME_SELECTION_FIRST, nullptr);
+  self->state->stereo.Init(GST_AGGREGATOR(self));
 }
