@@ -1,9 +1,13 @@
 #include "vision/stereo_detector.h"
 
+#include "geometry/body.h"
+
 #include <pthread.h>
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
+#include <stdexcept>
 
 namespace sg {
 
@@ -109,6 +113,57 @@ void StereoDetector::Process(const GrayView* left, const GrayView* right, ViewRe
 
 void StereoDetector::ResetTracking() {
   for (auto& w : workers_) w->ResetTracking();
+}
+
+std::array<DetectorConfig, 2> ResolveStereoConfigs(DetectorConfig base,
+                                                   const std::string& dictionary,
+                                                   const std::string& ids,
+                                                   const std::optional<CameraView>& left_lens,
+                                                   const std::optional<CameraView>& right_lens) {
+  base.dictionary = dictionary;
+  try {
+    ArucoDictionaryId(dictionary);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("dictionary: ") + e.what());
+  }
+  try {
+    base.ids = ParseIdList(ids);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("ids: ") + e.what());
+  }
+  std::array<DetectorConfig, 2> out = {base, base};
+  out[0].lens = left_lens;
+  out[1].lens = right_lens;
+  return out;
+}
+
+void DetectionWindow::AddView(int view, const ViewResult& r) {
+  sum_ms_[view] += r.ms;
+  sum_cpu_ms_ += r.cpu_ms;
+  const DetectionStats& ds = r.stats;
+  rejected_ += ds.rejected_ids + ds.rejected_small + ds.rejected_edges + ds.rejected_duplicate;
+  views_[view]++;
+  tracked_[view] += ds.tracked ? 1 : 0;
+}
+
+void DetectionWindow::AddPair(double pair_ms) {
+  sum_pair_ms_ += pair_ms;
+  max_pair_ms_ = std::max(max_pair_ms_, pair_ms);
+  pairs_++;
+}
+
+DetectionWindow::Summary DetectionWindow::Summarize() const {
+  auto mean = [](double sum, uint64_t n) { return n ? sum / n : 0.0; };
+  Summary s;
+  for (int v = 0; v < 2; ++v) {
+    s.view_ms[v] = mean(sum_ms_[v], views_[v]);
+    s.tracked[v] = views_[v] ? double(tracked_[v]) / views_[v] : 0.0;
+  }
+  s.pair_ms = mean(sum_pair_ms_, pairs_);
+  s.pair_ms_max = max_pair_ms_;
+  s.pair_cpu_ms = mean(sum_cpu_ms_, pairs_);
+  s.rejected = rejected_;
+  return s;
 }
 
 }  // namespace sg

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -27,6 +29,37 @@ struct ViewResult {
   double ms = 0;      // wall time of this view's detection
   double cpu_ms = 0;  // CPU time of the worker thread for it
   std::string error;  // non-empty: detection threw (the view then has no markers)
+};
+
+// The detector configuration of each view from the element's settings: DICTIONARY and IDS as the
+// user wrote them (checked here), the lenses for the edge-line fit (absent: raw pixels). Throws
+// std::invalid_argument naming the setting ("dictionary: ...", "ids: ...").
+std::array<DetectorConfig, 2> ResolveStereoConfigs(DetectorConfig base,
+                                                   const std::string& dictionary,
+                                                   const std::string& ids,
+                                                   const std::optional<CameraView>& left_lens,
+                                                   const std::optional<CameraView>& right_lens);
+
+// Detection statistics over an interval (arucostereo's stats message): means per searched view
+// and per pair, candidates rejected, the fraction of frames searched in the tracking region only.
+class DetectionWindow {
+ public:
+  struct Summary {
+    double view_ms[2] = {0, 0};  // mean wall time to detect one view (left, right)
+    double pair_ms = 0, pair_ms_max = 0;
+    double pair_cpu_ms = 0;      // mean CPU time of both workers per pair
+    uint64_t rejected = 0;       // ids, size, edge fit, duplicates
+    double tracked[2] = {0, 0};  // 0..1 per view
+  };
+  // One view that was searched (absent views are not added).
+  void AddView(int view, const ViewResult& result);
+  void AddPair(double pair_ms);
+  Summary Summarize() const;
+  void Reset() { *this = DetectionWindow(); }
+
+ private:
+  double sum_ms_[2] = {0, 0}, sum_cpu_ms_ = 0, sum_pair_ms_ = 0, max_pair_ms_ = 0;
+  uint64_t rejected_ = 0, views_[2] = {0, 0}, tracked_[2] = {0, 0}, pairs_ = 0;
 };
 
 class StereoDetector {

@@ -86,9 +86,7 @@ struct State {
   guint64 sequence = 0;
   // Stats since the last message.
   GstClockTime stats_since = GST_CLOCK_TIME_NONE;
-  double sum_ms[2] = {0, 0}, sum_cpu_ms = 0, sum_pair_ms = 0, max_pair_ms = 0;
-  guint64 rejected = 0;  // candidates rejected (ids, size, edges, duplicates) in the interval
-  guint64 n_views[2] = {0, 0}, n_tracked[2] = {0, 0}, n_pairs_interval = 0;
+  sg::DetectionWindow window;
 
   // Counters (read by property getters from any thread).
   std::atomic<guint64> pairs{0}, singles{0};
@@ -173,24 +171,14 @@ static bool EnsureDetector(GstArucoStereo *self, bool at_start) {
   if (!dirty) return true;
   std::string error;
   try {
-    cfg.dictionary = dictionary;
-    try {
-      sg::ArucoDictionaryId(dictionary);
-    } catch (const std::exception &e) {
-      throw std::invalid_argument(std::string("dictionary: ") + e.what());
-    }
-    try {
-      cfg.ids = sg::ParseIdList(ids);
-    } catch (const std::exception &e) {
-      throw std::invalid_argument(std::string("ids: ") + e.what());
-    }
-    sg::DetectorConfig left = cfg, right = cfg;
+    std::optional<sg::CameraView> lens[2];
     if (const sg::StereoCalibration *calibration = st->stereo.calibration()) {
       sg::StereoCamera cam(*calibration);
-      left.lens = cam.left();
-      right.lens = cam.right();
+      lens[0] = cam.left();
+      lens[1] = cam.right();
     }
-    auto fresh = std::make_unique<sg::StereoDetector>(left, right);
+    const auto views = sg::ResolveStereoConfigs(cfg, dictionary, ids, lens[0], lens[1]);
+    auto fresh = std::make_unique<sg::StereoDetector>(views[0], views[1]);
     st->detector = std::move(fresh);  // the old workers are joined here
     return true;
   } catch (const std::exception &e) {
@@ -210,25 +198,19 @@ static bool EnsureDetector(GstArucoStereo *self, bool at_start) {
 
 static void PostStats(GstArucoStereo *self, GstClockTime now, bool final_) {
   State *st = self->state;
-  auto mean = [](double s, guint64 n) { return n ? s / n : 0.0; };
+  const sg::DetectionWindow::Summary w = st->window.Summarize();
   GstStructure *s = gst_structure_new(
       "arucostereo-stats", "running-time", G_TYPE_UINT64, now, "final", G_TYPE_BOOLEAN, final_,
       "pairs", G_TYPE_UINT64, st->pairs.load(), "single-views", G_TYPE_UINT64, st->singles.load(),
       "dropped-left", G_TYPE_UINT64, st->stereo.dropped[0].load(), "dropped-right", G_TYPE_UINT64,
       st->stereo.dropped[1].load(), "timeouts", G_TYPE_UINT64, st->stereo.timeouts.load(),
-      "left-ms", G_TYPE_DOUBLE, mean(st->sum_ms[0], st->n_views[0]), "right-ms", G_TYPE_DOUBLE,
-      mean(st->sum_ms[1], st->n_views[1]), "pair-ms", G_TYPE_DOUBLE,
-      mean(st->sum_pair_ms, st->n_pairs_interval), "pair-ms-max", G_TYPE_DOUBLE, st->max_pair_ms,
-      "pair-cpu-ms", G_TYPE_DOUBLE, mean(st->sum_cpu_ms, st->n_pairs_interval), "rejected",
-      G_TYPE_UINT64, st->rejected, "left-tracked", G_TYPE_DOUBLE,
-      st->n_views[0] ? double(st->n_tracked[0]) / st->n_views[0] : 0.0, "right-tracked",
-      G_TYPE_DOUBLE, st->n_views[1] ? double(st->n_tracked[1]) / st->n_views[1] : 0.0, nullptr);
+      "left-ms", G_TYPE_DOUBLE, w.view_ms[0], "right-ms", G_TYPE_DOUBLE, w.view_ms[1], "pair-ms",
+      G_TYPE_DOUBLE, w.pair_ms, "pair-ms-max", G_TYPE_DOUBLE, w.pair_ms_max, "pair-cpu-ms",
+      G_TYPE_DOUBLE, w.pair_cpu_ms, "rejected", G_TYPE_UINT64, guint64(w.rejected), "left-tracked",
+      G_TYPE_DOUBLE, w.tracked[0], "right-tracked", G_TYPE_DOUBLE, w.tracked[1], nullptr);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
   st->stats_since = now;
-  st->sum_ms[0] = st->sum_ms[1] = st->sum_cpu_ms = st->sum_pair_ms = st->max_pair_ms = 0;
-  st->rejected = 0;
-  st->n_views[0] = st->n_views[1] = st->n_tracked[0] = st->n_tracked[1] = 0;
-  st->n_pairs_interval = 0;
+  st->window.Reset();
 }
 
 // Detects in the frames given (null = view absent) and pushes one x-aruco-stereo buffer.
@@ -273,15 +255,7 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
     if (!res[v].error.empty())
       GST_WARNING_OBJECT(self, "%s: detection failed: %s", ViewName(v), res[v].error.c_str());
     views[v]->markers = std::move(res[v].markers);
-    if (mapped[v]) {
-      st->sum_ms[v] += res[v].ms;
-      st->sum_cpu_ms += res[v].cpu_ms;
-      const sg::DetectionStats &ds = res[v].stats;
-      st->rejected +=
-          ds.rejected_ids + ds.rejected_small + ds.rejected_edges + ds.rejected_duplicate;
-      st->n_views[v]++;
-      st->n_tracked[v] += res[v].stats.tracked ? 1 : 0;
-    }
+    if (mapped[v]) st->window.AddView(v, res[v]);
   }
   const int ref = buf[0] ? 0 : 1;
   const GstClockTime pts = t[ref];
@@ -305,9 +279,7 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
     st->pairs++;
   else
     st->singles++;
-  st->sum_pair_ms += pair_ms;
-  st->max_pair_ms = MAX(st->max_pair_ms, pair_ms);
-  st->n_pairs_interval++;
+  st->window.AddPair(pair_ms);
   GST_LOG_OBJECT(self,
                  "pair %" G_GUINT64_FORMAT " at %" GST_TIME_FORMAT
                  ": %zu + %zu markers, "
@@ -390,6 +362,7 @@ static gboolean Start(GstAggregator *agg) {
   st->last_out_pts = GST_CLOCK_TIME_NONE;
   st->sequence = 0;
   st->stats_since = GST_CLOCK_TIME_NONE;
+  st->window.Reset();
   st->pairs = st->singles = 0;
   if (!EnsureDetector(self, true)) return FALSE;
   UpdateLatency(self);

@@ -2,6 +2,7 @@
 // OpenCV's refiners for comparison, no false markers on clutter, accepted ids, ROI tracking and
 // its fall-back, multi-marker bodies, the two-worker stereo detector, and the pairing rules.
 #include <cmath>
+#include <set>
 #include <stdexcept>
 
 #include "geometry/camera_model.h"
@@ -320,6 +321,60 @@ GST_START_TEST(test_pairing_rules) {
 }
 GST_END_TEST;
 
+GST_START_TEST(test_detection_window) {
+  // arucostereo-stats' figures: means per searched view and per pair, reset per interval.
+  sg::DetectionWindow w;
+  sg::ViewResult a, b, c;
+  a.ms = 2, a.cpu_ms = 1, a.stats.tracked = true, a.stats.rejected_ids = 1;
+  b.ms = 4, b.cpu_ms = 3, b.stats.rejected_small = 2;
+  c.ms = 3, c.cpu_ms = 2, c.stats.tracked = true, c.stats.rejected_edges = 4;
+  w.AddView(0, a);
+  w.AddView(0, b);
+  w.AddView(1, c);
+  w.AddPair(5);
+  w.AddPair(7);
+  sg::DetectionWindow::Summary s = w.Summarize();
+  SG_ASSERT_NEAR(s.view_ms[0], 3, 1e-12);
+  SG_ASSERT_NEAR(s.view_ms[1], 3, 1e-12);
+  SG_ASSERT_NEAR(s.tracked[0], 0.5, 1e-12);
+  SG_ASSERT_NEAR(s.tracked[1], 1, 1e-12);
+  SG_ASSERT_NEAR(s.pair_ms, 6, 1e-12);
+  SG_ASSERT_NEAR(s.pair_ms_max, 7, 1e-12);
+  SG_ASSERT_NEAR(s.pair_cpu_ms, 3, 1e-12);  // (1 + 3 + 2) CPU ms over 2 pairs
+  ck_assert_int_eq(s.rejected, 7);
+  w.Reset();
+  s = w.Summarize();
+  ck_assert(s.view_ms[0] == 0 && s.pair_ms == 0 && s.pair_ms_max == 0 && s.rejected == 0);
+  ck_assert(s.tracked[0] == 0 && s.tracked[1] == 0);
+}
+GST_END_TEST;
+
+GST_START_TEST(test_resolve_stereo_configs) {
+  // The element's settings become each view's configuration, bad ones named.
+  sg::DetectorConfig base;
+  base.min_marker_px = 30;
+  const auto cfgs =
+      sg::ResolveStereoConfigs(base, "DICT_6X6_250", "3, 1,2", std::nullopt, std::nullopt);
+  for (const sg::DetectorConfig &c : cfgs) {
+    ck_assert_str_eq(c.dictionary.c_str(), "DICT_6X6_250");
+    ck_assert(c.ids == std::set<int>({1, 2, 3}));
+    SG_ASSERT_NEAR(c.min_marker_px, 30, 0);
+    ck_assert(!c.lens);
+  }
+  auto fails = [&](const char *dict, const char *ids, const char *prefix) {
+    try {
+      sg::ResolveStereoConfigs(base, dict, ids, std::nullopt, std::nullopt);
+    } catch (const std::invalid_argument &e) {
+      ck_assert_msg(std::string(e.what()).rfind(prefix, 0) == 0, "%s", e.what());
+      return;
+    }
+    ck_abort_msg("accepted dictionary %s ids %s", dict, ids);
+  };
+  fails("DICT_NOPE", "", "dictionary: ");
+  fails("DICT_4X4_50", "1,x", "ids: ");
+}
+GST_END_TEST;
+
 static Suite *vision_suite(void) {
   Suite *s = suite_create("vision");
   TCase *tc = tcase_create("general");
@@ -334,6 +389,8 @@ static Suite *vision_suite(void) {
   tcase_add_test(tc, test_multi_marker_body);
   tcase_add_test(tc, test_stereo_detector);
   tcase_add_test(tc, test_pairing_rules);
+  tcase_add_test(tc, test_detection_window);
+  tcase_add_test(tc, test_resolve_stereo_configs);
   return s;
 }
 
