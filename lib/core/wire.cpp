@@ -295,6 +295,13 @@ bool Decode(const uint8_t* data, size_t size, PoseState* out, std::string* error
   return true;
 }
 
+const char* MarkerPoseFlagName(int bit) {
+  static const char* const kNames[kMarkerPoseFlagCount] = {
+      "no marker",  "too few points", "residual",      "reprojection",
+      "degenerate", "one view",       "views disagree"};
+  return bit >= 0 && bit < kMarkerPoseFlagCount ? kNames[bit] : "unknown";
+}
+
 const char* PoseStatusName(PoseStatus s) {
   switch (s) {
     case PoseStatus::kInvalid:

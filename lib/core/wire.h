@@ -65,6 +65,10 @@ enum MarkerPoseFlags : uint32_t {
   // do not show one rigid pose, e.g. a pair whose frames show different instants.
   kPoseViewsDisagree = 1u << 6,
 };
+constexpr int kMarkerPoseFlagCount = 7;
+static_assert(kPoseViewsDisagree == 1u << (kMarkerPoseFlagCount - 1), "a new flag needs a name");
+// The reason bit BIT (0..kMarkerPoseFlagCount-1) stands for, in words: "no marker", ...
+const char* MarkerPoseFlagName(int bit);
 struct MarkerPose {
   uint64_t pts_ns = 0;  // running time of the pair's exposure
   uint64_t sequence = 0;

@@ -1,5 +1,6 @@
 // Wire formats: round trips, and every malformed buffer rejected with a reason.
 #include <random>
+#include <set>
 
 #include "core/wire.h"
 #include "sgtest.h"
@@ -147,6 +148,21 @@ GST_START_TEST(test_malformed_rejected) {
 }
 GST_END_TEST;
 
+GST_START_TEST(test_pose_flag_names) {
+  // One name per reason bit (sg-run's "lost mostly", cell reports), all different.
+  std::set<std::string> names;
+  for (int b = 0; b < sg::kMarkerPoseFlagCount; ++b) {
+    const std::string name = sg::MarkerPoseFlagName(b);
+    ck_assert_str_ne(name.c_str(), "unknown");
+    names.insert(name);
+  }
+  ck_assert_int_eq(names.size(), sg::kMarkerPoseFlagCount);
+  ck_assert_str_eq(sg::MarkerPoseFlagName(5), "one view");  // kPoseOneViewOnly = 1 << 5
+  ck_assert_str_eq(sg::MarkerPoseFlagName(sg::kMarkerPoseFlagCount), "unknown");
+  ck_assert_str_eq(sg::MarkerPoseFlagName(-1), "unknown");
+}
+GST_END_TEST;
+
 static Suite *wire_suite(void) {
   Suite *s = suite_create("wire");
   TCase *tc = tcase_create("general");
@@ -154,6 +170,7 @@ static Suite *wire_suite(void) {
   tcase_add_test(tc, test_observation_round_trip);
   tcase_add_test(tc, test_pose_round_trip);
   tcase_add_test(tc, test_malformed_rejected);
+  tcase_add_test(tc, test_pose_flag_names);
   return s;
 }
 

@@ -203,7 +203,7 @@ GstPadProbeReturn LatencyAnswer(GstPad*, GstPadProbeInfo* info, gpointer data) {
   return GST_PAD_PROBE_OK;
 }
 
-constexpr int kNumPoseReasons = 7;  // MarkerPoseFlags bits, named in kPoseReasons
+constexpr int kNumPoseReasons = sg::kMarkerPoseFlagCount;
 
 struct Run {
   Options opt;
@@ -282,10 +282,6 @@ struct PoseProbe {
 };
 
 // Names of the MarkerPoseFlags bits, for the status line.
-const char* const kPoseReasons[kNumPoseReasons] = {"no marker",     "too few points", "residual",
-                                                   "reprojection",  "degenerate",     "one view",
-                                                   "views disagree"};
-
 GstPadProbeReturn PoseCountProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
   auto* p = static_cast<PoseProbe*>(data);
   GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
@@ -548,12 +544,6 @@ bool NumField(const GstStructure* s, const char* name, double* out) {
 }
 
 // The first of several field names that the structure has (element authors differ).
-bool NumFieldAny(const GstStructure* s, std::initializer_list<const char*> names, double* out) {
-  for (const char* n : names)
-    if (NumField(s, n, out)) return true;
-  return false;
-}
-
 // Run-long means of arucostereo's per-interval timing figures (msg_mutex held).
 void AccumulateDetector(Run* r, const GstStructure* s) {
   double pairs;
@@ -621,17 +611,17 @@ std::string RobotStatus(Run* r, std::map<std::string, std::string>* stats) {
   }
   double v;
   char buf[96];
-  if (NumFieldAny(s, {"answered", "telegrams", "answers"}, &v)) {
+  if (NumField(s, "answered", &v)) {
     std::snprintf(buf, sizeof buf, " | RSI %.0f answered", v);
     out += buf;
     if (stats) (*stats)["rsi_answered"] = std::to_string(static_cast<uint64_t>(v));
   }
-  if (NumFieldAny(s, {"late", "late-answers"}, &v)) {
+  if (NumField(s, "late", &v)) {
     std::snprintf(buf, sizeof buf, ", %.0f late", v);
     out += buf;
     if (stats) (*stats)["rsi_late"] = std::to_string(static_cast<uint64_t>(v));
   }
-  if (NumFieldAny(s, {"answer-p999-us", "answer-time-p999-us", "p999-us"}, &v)) {
+  if (NumField(s, "answer-p999-us", &v)) {
     std::snprintf(buf, sizeof buf, ", p99.9 %.0f us", v);
     out += buf;
     if (stats) (*stats)["rsi_answer_p999_us"] = buf + 9;
@@ -682,14 +672,14 @@ std::string StatusLine(Run* r, double dt, std::map<std::string, std::string>* st
           (top < 0 || r->invalid_reason[b].n > r->invalid_reason[top].n))
         top = b;
     if (top >= 0 && valid < all) {
-      std::snprintf(buf, sizeof buf, ", lost mostly: %s", kPoseReasons[top]);
+      std::snprintf(buf, sizeof buf, ", lost mostly: %s", sg::MarkerPoseFlagName(top));
       line += buf;
     }
     if (stats) {
       (*stats)["poses"] = std::to_string(all);
       (*stats)["poses_valid"] = std::to_string(valid);
       for (int b = 0; b < kNumPoseReasons; ++b) {
-        std::string key = std::string("invalid_") + kPoseReasons[b];
+        std::string key = std::string("invalid_") + sg::MarkerPoseFlagName(b);
         std::replace(key.begin(), key.end(), ' ', '_');
         (*stats)[key] = std::to_string(r->invalid_reason[b].n.load());
       }
