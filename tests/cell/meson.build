@@ -3,7 +3,7 @@ gstapp_dep = dependency('gstreamer-app-1.0', version: gst_req)
 if aravis_dep.found()
   test_fake_rig = executable('test_fake_rig', 'test_fake_rig.cpp',
     include_directories: test_inc,
-    dependencies: test_deps + [gstapp_dep, fake_rig_scene_dep])
+    dependencies: test_deps + [gstapp_dep])
   test('test_fake_rig', test_fake_rig, env: test_env, suite: 'cell', timeout: 120,
     is_parallel: false)
 endif
@@ -13,7 +13,7 @@ test('test_sg_run', test_sg_run, env: test_env, suite: 'cell', timeout: 120, dep
 if aravis_dep.found()
   test_closed_loop = executable('test_closed_loop', 'test_closed_loop.cpp',
     include_directories: test_inc,
-    dependencies: test_deps + [gstapp_dep, fake_rig_scene_dep, cell_report_dep])
+    dependencies: test_deps + [gstapp_dep, cell_report_dep])
   # Not parallel: it shares the two cores with the rig it starts; the cameras need them.
   test('test_closed_loop', test_closed_loop, env: test_env, suite: 'cell', timeout: 900,
     is_parallel: false)

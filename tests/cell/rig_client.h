@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "frame_stamp.h"
+#include "render/frame_stamp.h"
 
 namespace sgtest {
 

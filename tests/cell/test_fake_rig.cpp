@@ -17,9 +17,9 @@
 #include "geometry/body.h"
 #include "geometry/calibration.h"
 #include "render/renderer.h"
+#include "render/rig_scene.h"
 #include "render/trajectory.h"
 #include "rig_client.h"
-#include "rig_scene.h"
 #include "sgtest.h"
 
 static int EnvInt(const char* name, int dflt) {

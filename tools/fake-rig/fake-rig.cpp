@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "core/cpu_affinity.h"
-#include "rig_scene.h"
+#include "render/rig_scene.h"
 
 namespace {
 

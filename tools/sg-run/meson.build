@@ -3,7 +3,7 @@ sg_run_lib = static_library('sg-run-file', 'pipeline_file.cpp')
 sg_run_file_dep = declare_dependency(link_with: sg_run_lib,
   include_directories: include_directories('.'))
 sg_run_args = []
-sg_run_deps = [gst_dep, gstvideo_dep, core_dep, sg_run_file_dep, fake_rig_scene_dep,
+sg_run_deps = [gst_dep, gstvideo_dep, core_dep, sg_run_file_dep,
   sg_gst_common_dep]
 if aravis_dep.found()
   sg_run_args += '-DSG_HAVE_ARAVIS'

@@ -21,15 +21,15 @@
 #include <gst/video/video.h>
 
 #include "core/wire.h"
-#include "frame_stamp.h"
 #include "geometry/calibration.h"
 #include "pipeline_file.h"
+#include "render/frame_stamp.h"
 #include "sgposequery.h"
 #include "vision/preview.h"
 #ifdef SG_HAVE_ARAVIS
 #include <arv.h>
 
-#include "rig_scene.h"
+#include "render/rig_scene.h"
 #endif
 
 namespace {

@@ -1,6 +1,6 @@
 // What the fake GigE stereo rig draws: both cameras of the calibrated pair on one trajectory clock.
-// Pure C++ (no Aravis, no GLib), shared by the fake-rig tool (GigE cameras in network namespaces)
-// and by sg-run's in-process fallback (Aravis "Fake" interface).
+// Pure C++ (no Aravis, no GLib), shared by the fake-rig tool (GigE cameras in network namespaces),
+// sg-run's in-process fallback (Aravis "Fake" interface) and the cell tests.
 #pragma once
 
 #include <atomic>

@@ -1,4 +1,4 @@
-#include "rig_scene.h"
+#include "render/rig_scene.h"
 
 #include <algorithm>
 #include <chrono>
@@ -8,9 +8,9 @@
 #include <stdexcept>
 
 #include "core/pose_csv.h"
-#include "frame_stamp.h"
 #include "geometry/body.h"
 #include "geometry/calibration.h"
+#include "render/frame_stamp.h"
 #include "render/renderer.h"
 #include "render/trajectory.h"
 
