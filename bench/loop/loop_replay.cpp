@@ -36,14 +36,15 @@
 
 #include "cell_report.h"
 #include "core/kuka_rotation.h"
+#include "core/latency_log.h"
 #include "core/pose_csv.h"
 #include "core/pose_eigen.h"
 #include "core/wire.h"
 #include "filter/pose_filter.h"
 #include "filter/pose_log.h"
+#include "loop/loop_sim.h"
 #include "robot/guidance.h"
 #include "robot/registration.h"
-#include "loop/loop_sim.h"
 
 namespace {
 

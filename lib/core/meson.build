@@ -2,6 +2,7 @@
 area_sources = files(
   'cpu_affinity.cpp',
   'kuka_rotation.cpp',
+  'latency_log.cpp',
   'pose_csv.cpp',
   'data_path.cpp',
   'udp_recv.cpp',

@@ -16,6 +16,7 @@
 
 #include "core/data_path.h"
 #include "core/kuka_rotation.h"
+#include "core/latency_log.h"
 #include "core/pose_csv.h"
 #include "core/wire.h"
 #include "robot/guidance.h"
@@ -32,30 +33,6 @@ std::map<std::string, std::string> ReadKeyValues(const std::string& path) {
     if (eq != std::string::npos) m[line.substr(0, eq)] = line.substr(eq + 1);
   }
   return m;
-}
-
-void ForEachLatencyRow(
-    const std::string& path,
-    const std::function<void(const std::string&, const std::vector<long long>&)>& fn) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open latency file " + path);
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    std::stringstream ss(line);
-    std::string kind, f;
-    std::vector<long long> v;
-    std::getline(ss, kind, ',');
-    try {
-      while (std::getline(ss, f, ',')) v.push_back(std::stoll(f));
-    } catch (const std::exception&) {
-      v.clear();
-    }
-    const bool ok = (kind == "frame" && v.size() == 4) ||
-                    ((kind == "state" || kind == "answer") && v.size() == 2);
-    if (!ok)
-      throw std::runtime_error(path + ":" + std::to_string(n) + ": not a latency row: " + line);
-    fn(kind, v);
-  }
 }
 
 namespace {

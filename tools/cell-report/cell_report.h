@@ -94,11 +94,6 @@ struct CellReport {
 
 // NAME=VALUE lines (sg-run --stats); throws std::runtime_error if the file cannot be read.
 std::map<std::string, std::string> ReadKeyValues(const std::string& path);
-// sg-run --latency rows: frame,CAMERA,PTS,EXPOSURE,ARRIVAL / state,PTS,PUSHED /
-// answer,PTS,ANSWERED, each with its numbers. Throws on a row that is none of these.
-void ForEachLatencyRow(
-    const std::string& path,
-    const std::function<void(const std::string&, const std::vector<long long>&)>& fn);
 
 // Throws std::runtime_error naming a file that is missing or malformed.
 CellReport AnalyseCellRun(const CellRunFiles& files);

@@ -20,6 +20,7 @@
 
 #include <gst/video/video.h>
 
+#include "core/latency_log.h"
 #include "core/wire.h"
 #include "geometry/calibration.h"
 #include "pipeline_file.h"
@@ -142,14 +143,9 @@ struct LatencyLog {
   std::vector<std::string> rows;
   std::atomic<int64_t> newest_state_pts{-1};  // the pair the next pose-at answer is based on
   int64_t answered_pts = -1;                  // rsisink's thread only
-  void Add(const char* fmt, int64_t a, int64_t b, int64_t c = 0, int cam = -1) {
-    char buf[128];
-    if (cam >= 0)
-      std::snprintf(buf, sizeof buf, fmt, cam, (long long)a, (long long)b, (long long)c);
-    else
-      std::snprintf(buf, sizeof buf, fmt, (long long)a, (long long)b);
+  void Add(std::string row) {                 // a lib/core/latency_log.h row
     std::lock_guard<std::mutex> lock(m);
-    rows.emplace_back(buf);
+    rows.push_back(std::move(row));
   }
 };
 
@@ -174,8 +170,7 @@ GstPadProbeReturn LatencyFrame(GstPad*, GstPadProbeInfo* info, gpointer data) {
   if (buf && GST_BUFFER_PTS_IS_VALID(buf) &&
       gst_buffer_extract(buf, 0, row, sizeof row) == sizeof row &&
       sg::ReadFrameStamp(row, sizeof row, &st))
-    p->log->Add("frame,%d,%lld,%lld,%lld", int64_t(GST_BUFFER_PTS(buf)), int64_t(st.exposure_ns),
-                now, p->cam);
+    p->log->Add(sg::LatencyFrameRow(p->cam, GST_BUFFER_PTS(buf), st.exposure_ns, now));
   return GST_PAD_PROBE_OK;
 }
 
@@ -184,7 +179,7 @@ GstPadProbeReturn LatencyState(GstPad*, GstPadProbeInfo* info, gpointer data) {
   GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
   if (!buf || !GST_BUFFER_PTS_IS_VALID(buf)) return GST_PAD_PROBE_OK;
   const int64_t pts = GST_BUFFER_PTS(buf);
-  log->Add("state,%lld,%lld", pts, RealtimeNs());
+  log->Add(sg::LatencyStateRow(pts, RealtimeNs()));
   log->newest_state_pts = pts;
   return GST_PAD_PROBE_OK;
 }
@@ -198,7 +193,7 @@ GstPadProbeReturn LatencyAnswer(GstPad*, GstPadProbeInfo* info, gpointer data) {
   const int64_t pts = log->newest_state_pts;
   if (pts >= 0 && pts != log->answered_pts) {
     log->answered_pts = pts;
-    log->Add("answer,%lld,%lld", pts, RealtimeNs());
+    log->Add(sg::LatencyAnswerRow(pts, RealtimeNs()));
   }
   return GST_PAD_PROBE_OK;
 }
