@@ -23,6 +23,7 @@
 #include "calib/board.h"
 #include "calib/stereo_calibrator.h"
 #include "geometry/calibration.h"
+#include "vision/stereo_pairing.h"
 
 namespace {
 
@@ -215,7 +216,7 @@ cv::Mat ReadGray(const std::string& path) {
 class GstPairs {
  public:
   GstPairs(const std::string& description, const std::string& file, double tolerance_ms, bool swap)
-      : tol_ns_(static_cast<GstClockTime>(tolerance_ms * 1e6)) {
+      : pairer_(static_cast<uint64_t>(tolerance_ms * 1e6)) {
     GError* err = nullptr;
     pipe_ = gst_parse_launch(description.c_str(), &err);
     if (!pipe_) Fail(std::string("cannot build the pipeline: ") + (err ? err->message : "?"));
@@ -246,19 +247,25 @@ class GstPairs {
     for (;;) {
       for (int k = 0; k < 2; ++k)
         if (q_[k].empty() && !Pull(k)) return false;
-      const GstClockTime a = q_[0].front().pts, b = q_[1].front().pts;
-      if (a + tol_ns_ < b) {
-        q_[0].pop_front();  // left frame without a partner
-      } else if (b + tol_ns_ < a) {
-        q_[1].pop_front();
-      } else {
-        *left = q_[0].front().img;
-        *right = q_[1].front().img;
-        *pts = a;
-        q_[0].pop_front();
-        q_[1].pop_front();
-        return true;
+      // arucostereo's pairing rules (lib/vision/stereo_pairing.h) on the two queue heads.
+      sg::PairHeads heads;
+      for (int k = 0; k < 2; ++k) {
+        heads.has[k] = true;
+        heads.t[k] = q_[k].front().pts;
       }
+      const sg::PairDecision d = pairer_.Decide(heads);
+      if (d.action != sg::PairAction::kPair) {
+        q_[d.view < 0 ? 0 : d.view].pop_front();  // without a partner, or late
+        continue;
+      }
+      const bool present[2] = {true, true};
+      pairer_.Emitted(present, heads.t);
+      *left = q_[0].front().img;
+      *right = q_[1].front().img;
+      *pts = q_[0].front().pts;
+      q_[0].pop_front();
+      q_[1].pop_front();
+      return true;
     }
   }
 
@@ -332,7 +339,7 @@ class GstPairs {
   GstElement* sink_[2] = {nullptr, nullptr};
   long short_frames_ = 0;
   std::deque<Frame> q_[2];
-  GstClockTime tol_ns_;
+  sg::StereoPairer pairer_;
 };
 
 std::string RecordingPipeline() {
