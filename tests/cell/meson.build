@@ -10,6 +10,9 @@ endif
 test_sg_run = executable('test_sg_run', 'test_sg_run.cpp', include_directories: test_inc,
   dependencies: test_deps + [gstapp_dep, sg_run_file_dep])
 test('test_sg_run', test_sg_run, env: test_env, suite: 'cell', timeout: 120, depends: sg_run)
+exe = executable('test_sg_run_options', 'test_sg_run_options.cpp', include_directories: test_inc,
+  dependencies: test_deps + [sg_run_file_dep])
+test('test_sg_run_options', exe, env: test_env, suite: 'cell', timeout: 60)
 if aravis_dep.found()
   test_closed_loop = executable('test_closed_loop', 'test_closed_loop.cpp',
     include_directories: test_inc,

@@ -1,12 +1,16 @@
 # sg-run: the pipeline runner (pipelines/*.pipeline). With aravis it also offers --fake-rig.
-sg_run_lib = static_library('sg-run-file', 'pipeline_file.cpp')
+# Its pure C++ parts (pipeline files, the command line) are a library the tests link.
+sg_run_args = []
+if aravis_dep.found()
+  sg_run_args += '-DSG_HAVE_ARAVIS'
+endif
+sg_run_lib = static_library('sg-run-file', 'pipeline_file.cpp', 'run_options.cpp',
+  cpp_args: sg_run_args)
 sg_run_file_dep = declare_dependency(link_with: sg_run_lib,
   include_directories: include_directories('.'))
-sg_run_args = []
 sg_run_deps = [gst_dep, gstvideo_dep, core_dep, sg_run_file_dep,
   sg_gst_common_dep]
 if aravis_dep.found()
-  sg_run_args += '-DSG_HAVE_ARAVIS'
   sg_run_deps += aravis_dep
 endif
 sg_run = executable('sg-run', 'sg-run.cpp', cpp_args: sg_run_args,

@@ -25,6 +25,7 @@
 #include "geometry/calibration.h"
 #include "pipeline_file.h"
 #include "render/frame_stamp.h"
+#include "run_options.h"
 #include "sgposequery.h"
 #include "vision/preview.h"
 #ifdef SG_HAVE_ARAVIS
@@ -34,97 +35,6 @@
 #endif
 
 namespace {
-
-const char* kUsage =
-    "Usage: sg-run [OPTION]... PIPELINE-FILE [NAME=VALUE]...\n"
-    "\n"
-    "Runs a pipeline file (pipelines/*.pipeline: a gst-launch-1.0 description; whole lines\n"
-    "starting with # are comments) after substituting its ${NAME} placeholders with the\n"
-    "NAME=VALUE arguments (${NAME:-default} has a default). A variable without value or default,\n"
-    "or a given variable the file does not use, is an error.\n"
-    "\n"
-    "Ctrl-C (SIGINT) or SIGTERM sends EOS: sources stop, recordings are finalised and CSV files\n"
-    "flushed before sg-run exits. A second Ctrl-C aborts at once (recordings may be unreadable).\n"
-    "\n"
-    "Once a second a status line is printed from what flows through the pipeline and the\n"
-    "elements' messages; fields appear only when their element is in the pipeline:\n"
-    "  cam      frames/s into arucostereo per camera (sink_left, sink_right) or, without\n"
-    "           arucostereo, out of each source\n"
-    "  pairs    stereo pairs/s out of arucostereo, and their total\n"
-    "  tracked  valid poses out of stereotriangulate, % of its pairs (total)\n"
-    "  poses    filtered states/s out of posefilter\n"
-    "  robot    rsisink's state, RSI telegrams answered / late, answer time p99.9 (from its\n"
-    "           element messages)\n"
-    "  rec      frames into the recording queues (elements named rec*), and frames the leaky\n"
-    "           queues dropped so tracking never waits for the disk\n"
-    "\n"
-    "The recording branch is every element whose name starts with 'rec'. An error there (disk\n"
-    "full) stops only that branch with a clear message; tracking and the robot answers go on,\n"
-    "and sg-run exits with status 4 at the end.\n"
-    "\n"
-    "Options:\n"
-    "  --duration S        send EOS after S seconds (default: run until EOS or Ctrl-C)\n"
-    "  --eos-timeout S     after EOS was sent, give up waiting after S seconds (default 10)\n"
-    "  --print             print the substituted description and exit\n"
-    "  --vars              list the file's variables and defaults and exit\n"
-    "  --stats FILE        write the final figures as NAME=VALUE lines to FILE\n"
-    "  --preview FILE.png  write a snapshot of what the tracker sees every --preview-interval\n"
-    "                      seconds: both views side by side, scaled, marker outlines and ids,\n"
-    "                      the search region, the pose axes and the status (needs arucostereo;\n"
-    "                      frames are taken only when a snapshot is due: it never slows\n"
-    "                      tracking)\n"
-    "  --preview-interval S  (default 1)\n"
-    "  --preview-width PX  width of the snapshot, both views (default 1280)\n"
-    "  --latency FILE      write timing events as CSV (CLOCK_REALTIME ns, the fake rig's frame\n"
-    "                      stamp clock): frame,CAMERA,PTS,EXPOSURE,ARRIVAL (stamped frames at\n"
-    "                      arucostereo's sink pads), state,PTS,PUSHED (posefilter's output)\n"
-    "                      and answer,PTS,ANSWERED (the first pose-at answer after each new\n"
-    "                      state: the first RSI answer that uses that pair)\n"
-    "  --realtime-clock    run the pipeline on CLOCK_REALTIME and print its base time, so\n"
-    "                      PTS + base time compares with the fake rig's ground truth\n"
-#ifdef SG_HAVE_ARAVIS
-    "  --fake-rig          in-process fallback for the fake GigE rig (no network namespaces,\n"
-    "                      no root): enables Aravis's Fake interface (aravissrc\n"
-    "                      camera-name=Fake_1) and draws the rig's scene into each aravissrc\n"
-    "                      (an element named *right* is the right camera, others the left)\n"
-    "  --rig-truth FILE    with --fake-rig: the ground-truth CSV\n"
-    "  --rig-trajectory SPEC  with --fake-rig: the marker's motion (default figure8)\n"
-    "  --rig-hide START:S  with --fake-rig: hide the marker from START for S seconds\n"
-#endif
-    "  -q, --quiet         no status lines (errors and the summary only)\n"
-    "  -v, --verbose       also print every element message and warning\n"
-    "  -h, --help          this help\n"
-    "\n"
-    "Exit status: 0 the pipeline reached EOS (end of input, --duration or Ctrl-C); 1 an element\n"
-    "error (camera missing, calibration wrong, port busy, ...); 2 bad usage, pipeline file or\n"
-    "variables; 3 EOS did not arrive within --eos-timeout; 4 EOS reached but the recording\n"
-    "branch failed; 5 EOS reached but a camera failed during the run; 130 aborted by a\n"
-    "second Ctrl-C.\n"
-    "\n"
-    "A camera (aravissrc) that fails after the pipeline started does not stop the pipeline:\n"
-    "tracking halts, rsisink brings the robot to a smooth halt and keeps answering (holding)\n"
-    "until Ctrl-C, and sg-run says which camera failed (status 5). Stopping instead would stop\n"
-    "RSI on the controller (RSITimeout).\n"
-    "\n"
-    "Example (virtual cell; fake-rig runs the cameras):\n"
-    "  fake-rig -- sg-run --duration 20 pipelines/virtual-cell.pipeline OUT=/tmp/vc\n";
-
-struct Options {
-  double duration_s = 0;
-  double eos_timeout_s = 10;
-  bool print = false, list_vars = false, realtime_clock = false, quiet = false, verbose = false;
-  bool fake_rig = false;
-  std::string rig_truth;
-  std::string rig_trajectory = "figure8";
-  std::vector<std::pair<double, double>> rig_hidden;
-  std::string preview_path;
-  double preview_interval_s = 1;
-  int preview_width = 1280;
-  std::string stats_path;
-  std::string latency_path;
-  std::string file;
-  std::map<std::string, std::string> vars;
-};
 
 // Counters written from streaming threads, read once a second by the main loop.
 struct Counter {
@@ -201,7 +111,7 @@ GstPadProbeReturn LatencyAnswer(GstPad*, GstPadProbeInfo* info, gpointer data) {
 constexpr int kNumPoseReasons = sg::kMarkerPoseFlagCount;
 
 struct Run {
-  Options opt;
+  sg::RunOptions opt;
   LatencyLog latency;
   GstElement* pipeline = nullptr;
   GMainLoop* loop = nullptr;
@@ -953,112 +863,6 @@ gboolean OnBus(GstBus*, GstMessage* m, gpointer data) {
   return G_SOURCE_CONTINUE;
 }
 
-bool ParseSeconds(const char* s, double* out) {
-  char* end;
-  *out = std::strtod(s, &end);
-  return end != s && *end == '\0' && std::isfinite(*out) && *out >= 0;
-}
-
-int ParseArgs(int argc, char** argv, Options* o) {
-  int i = 1;
-  auto need = [&](const char* opt) -> const char* {
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "sg-run: %s needs a value (see --help)\n", opt);
-      return nullptr;
-    }
-    return argv[++i];
-  };
-  for (; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a.empty() || a[0] != '-' || a == "-") break;
-    if (a == "--") {
-      ++i;
-      break;
-    }
-    if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      std::exit(0);
-    } else if (a == "--duration" || a == "--eos-timeout") {
-      const char* v = need(a.c_str());
-      double d;
-      if (!v || !ParseSeconds(v, &d) || (a == "--eos-timeout" && d <= 0)) {
-        if (v) std::fprintf(stderr, "sg-run: invalid %s '%s' (seconds)\n", a.c_str(), v);
-        return 2;
-      }
-      (a == "--duration" ? o->duration_s : o->eos_timeout_s) = d;
-    } else if (a == "--stats" || a == "--latency" || a == "--rig-truth" || a == "--preview" ||
-               a == "--rig-trajectory") {
-      const char* v = need(a.c_str());
-      if (!v) return 2;
-      (a == "--stats"       ? o->stats_path
-       : a == "--latency"   ? o->latency_path
-       : a == "--rig-truth" ? o->rig_truth
-       : a == "--preview"   ? o->preview_path
-                            : o->rig_trajectory) = v;
-    } else if (a == "--preview-interval" || a == "--preview-width") {
-      const char* v = need(a.c_str());
-      double d;
-      if (!v || !ParseSeconds(v, &d) || d <= 0 ||
-          (a == "--preview-width" && (d < 64 || d > 8192))) {
-        if (v) std::fprintf(stderr, "sg-run: invalid %s '%s'\n", a.c_str(), v);
-        return 2;
-      }
-      if (a == "--preview-interval")
-        o->preview_interval_s = d;
-      else
-        o->preview_width = int(d);
-    } else if (a == "--rig-hide") {
-      const char* v = need(a.c_str());
-      if (!v) return 2;
-      const std::string sv = v;
-      const size_t colon = sv.find(':');
-      double st, len;
-      if (colon == std::string::npos || !ParseSeconds(sv.substr(0, colon).c_str(), &st) ||
-          !ParseSeconds(sv.substr(colon + 1).c_str(), &len) || len <= 0) {
-        std::fprintf(stderr, "sg-run: invalid --rig-hide '%s' (START:SECONDS)\n", v);
-        return 2;
-      }
-      o->rig_hidden.push_back({st, st + len});
-    } else if (a == "--print") {
-      o->print = true;
-    } else if (a == "--vars") {
-      o->list_vars = true;
-    } else if (a == "--realtime-clock") {
-      o->realtime_clock = true;
-#ifdef SG_HAVE_ARAVIS
-    } else if (a == "--fake-rig") {
-      o->fake_rig = true;
-#endif
-    } else if (a == "-q" || a == "--quiet") {
-      o->quiet = true;
-    } else if (a == "-v" || a == "--verbose") {
-      o->verbose = true;
-    } else {
-      std::fprintf(stderr, "sg-run: unknown option '%s' (see --help)\n", a.c_str());
-      return 2;
-    }
-  }
-  if (i >= argc) {
-    std::fprintf(stderr, "sg-run: no pipeline file given (see --help)\n");
-    return 2;
-  }
-  o->file = argv[i++];
-  for (; i < argc; ++i) {
-    try {
-      auto kv = sg::ParseAssignment(argv[i]);
-      if (o->vars.count(kv.first)) {
-        std::fprintf(stderr, "sg-run: variable %s given twice\n", kv.first.c_str());
-        return 2;
-      }
-      o->vars.insert(kv);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "sg-run: %s\n", e.what());
-      return 2;
-    }
-  }
-  return 0;
-}
-
 #ifdef SG_HAVE_ARAVIS
 // Aravis 0.8.26 sends a frame drawn by a custom fill pattern of an in-process Fake camera with
 // size 0 (only its built-in pattern sets the received size, a private field), so the rig draws
@@ -1175,7 +979,18 @@ void WriteStats(Run* r) {
 
 int main(int argc, char** argv) {
   Run r;
-  if (int rc = ParseArgs(argc, argv, &r.opt)) return rc;
+  {
+    std::string error;
+    const int rc = sg::ParseRunOptions(argc, argv, &r.opt, &error);
+    if (rc == 1) {
+      std::fputs(sg::RunUsage(), stdout);
+      return 0;
+    }
+    if (rc) {
+      std::fprintf(stderr, "sg-run: %s\n", error.c_str());
+      return rc;
+    }
+  }
 
   std::string desc;
   try {
