@@ -13,6 +13,9 @@ test('test_sg_run', test_sg_run, env: test_env, suite: 'cell', timeout: 120, dep
 exe = executable('test_sg_run_options', 'test_sg_run_options.cpp', include_directories: test_inc,
   dependencies: test_deps + [sg_run_file_dep])
 test('test_sg_run_options', exe, env: test_env, suite: 'cell', timeout: 60)
+exe = executable('test_sg_run_status', 'test_sg_run_status.cpp', include_directories: test_inc,
+  dependencies: test_deps + [sg_run_status_dep])
+test('test_sg_run_status', exe, env: test_env, suite: 'cell', timeout: 60)
 if aravis_dep.found()
   test_closed_loop = executable('test_closed_loop', 'test_closed_loop.cpp',
     include_directories: test_inc,

@@ -13,5 +13,11 @@ sg_run_deps = [gst_dep, gstvideo_dep, core_dep, sg_run_file_dep,
 if aravis_dep.found()
   sg_run_deps += aravis_dep
 endif
+# The status line and final figures (GStreamer structures in, text out).
+sg_run_status_lib = static_library('sg-run-status', 'status_board.cpp',
+  dependencies: [gst_dep, core_dep])
+sg_run_status_dep = declare_dependency(link_with: sg_run_status_lib,
+  include_directories: include_directories('.'), dependencies: [gst_dep, core_dep])
+sg_run_deps += sg_run_status_dep
 sg_run = executable('sg-run', 'sg-run.cpp', cpp_args: sg_run_args,
   dependencies: sg_run_deps, install: true)

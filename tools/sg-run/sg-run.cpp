@@ -27,6 +27,7 @@
 #include "render/frame_stamp.h"
 #include "run_options.h"
 #include "sgposequery.h"
+#include "status_board.h"
 #include "vision/preview.h"
 #ifdef SG_HAVE_ARAVIS
 #include <arv.h>
@@ -35,17 +36,6 @@
 #endif
 
 namespace {
-
-// Counters written from streaming threads, read once a second by the main loop.
-struct Counter {
-  std::string label;
-  std::atomic<uint64_t> n{0};
-  uint64_t last = 0;
-  // Camera watchdog (main loop only): when the count last moved, and whether we said so.
-  uint64_t seen = 0;
-  gint64 moved_us = 0;
-  bool reported = false;
-};
 
 // --latency: timing events, kept in memory (a few rows per pair) and written at the end.
 struct LatencyLog {
@@ -108,8 +98,6 @@ GstPadProbeReturn LatencyAnswer(GstPad*, GstPadProbeInfo* info, gpointer data) {
   return GST_PAD_PROBE_OK;
 }
 
-constexpr int kNumPoseReasons = sg::kMarkerPoseFlagCount;
-
 struct Run {
   sg::RunOptions opt;
   LatencyLog latency;
@@ -121,18 +109,8 @@ struct Run {
   gint64 start_us = 0, last_status_us = 0;
   guint eos_timer = 0;
 
-  std::vector<std::unique_ptr<Counter>> cams;
-  Counter pairs, poses_in, poses_valid, states;
-  Counter invalid_reason[kNumPoseReasons];
-  bool have_pairs = false, have_poses = false, have_states = false;
-  Counter rec_in, rec_out;
+  sg::StatusBoard board;  // the counters, the elements' latest messages, the status line
   std::vector<GstElement*> rec_queues;
-
-  std::mutex msg_mutex;
-  std::map<std::string, GstStructure*> last_msg;  // latest element message per element
-  // arucostereo-stats means over the whole run (weighted by the pairs of each interval).
-  double det_pairs = 0, det_last_pairs = 0;
-  std::map<std::string, double> det_sum;
 
   bool playing = false;
   // Preview capture: the streaming threads fill `preview` only while `want_preview` is set.
@@ -172,7 +150,7 @@ std::string FactoryName(GstElement* e) {
 }
 
 GstPadProbeReturn CountProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* c = static_cast<Counter*>(data);
+  auto* c = static_cast<sg::Counter*>(data);
   if (GST_PAD_PROBE_INFO_TYPE(info) & GST_PAD_PROBE_TYPE_BUFFER_LIST)
     c->n += gst_buffer_list_length(GST_PAD_PROBE_INFO_BUFFER_LIST(info));
   else
@@ -181,9 +159,9 @@ GstPadProbeReturn CountProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
 }
 
 struct PoseProbe {
-  Counter* all;
-  Counter* valid;
-  Counter* reason;  // [6]: why invalid, one counter per MarkerPoseFlags bit
+  sg::Counter* all;
+  sg::Counter* valid;
+  sg::Counter* reason;  // why invalid: one counter per MarkerPoseFlags bit
 };
 
 // Names of the MarkerPoseFlags bits, for the status line.
@@ -197,7 +175,7 @@ GstPadProbeReturn PoseCountProbe(GstPad*, GstPadProbeInfo* info, gpointer data) 
     p->all->n++;
     if (sg::Decode(map.data, map.size, &pose, &err)) {
       if (pose.valid) p->valid->n++;
-      for (int b = 0; b < kNumPoseReasons; ++b)
+      for (int b = 0; b < sg::kMarkerPoseFlagCount; ++b)
         if (!pose.valid && (pose.flags & (1u << b))) p->reason[b].n++;
     }
     gst_buffer_unmap(buf, &map);
@@ -214,7 +192,7 @@ GstPadProbeReturn PreviewViewProbe(GstPad* pad, GstPadProbeInfo* info, gpointer 
 GstPadProbeReturn PreviewObsProbe(GstPad*, GstPadProbeInfo* info, gpointer data);
 GstPadProbeReturn PreviewPoseProbe(GstPad*, GstPadProbeInfo* info, gpointer data);
 
-void AddCount(GstPad* pad, Counter* c) {
+void AddCount(GstPad* pad, sg::Counter* c) {
   gst_pad_add_probe(
       pad, static_cast<GstPadProbeType>(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_BUFFER_LIST),
       CountProbe, c, nullptr);
@@ -322,7 +300,7 @@ void MaybePreview(Run* r, gint64 now) {
   }
   std::lock_guard<std::mutex> lock(r->preview_mutex);
   const bool complete =
-      r->got_view[0] && r->got_view[1] && r->got_obs && (r->got_pose || !r->have_poses);
+      r->got_view[0] && r->got_view[1] && r->got_obs && (r->got_pose || !r->board.have_poses);
   if (!complete) return;
   r->want_preview = false;
   r->last_preview_us = now;
@@ -340,9 +318,9 @@ void InstallProbes(Run* r) {
     int v = 0;
     for (const char* pad : {"sink_left", "sink_right"}) {
       if (GstPad* p = gst_element_get_static_pad(as, pad)) {
-        r->cams.push_back(std::make_unique<Counter>());
-        r->cams.back()->label = pad + 5;
-        AddCount(p, r->cams.back().get());
+        r->board.cams.push_back(std::make_unique<sg::Counter>());
+        r->board.cams.back()->label = pad + 5;
+        AddCount(p, r->board.cams.back().get());
         if (!r->opt.latency_path.empty()) {
           static LatencyFrameProbe lp[2];
           lp[v] = {&r->latency, v};
@@ -357,8 +335,8 @@ void InstallProbes(Run* r) {
       ++v;
     }
     if (GstPad* p = gst_element_get_static_pad(as, "src")) {
-      AddCount(p, &r->pairs);
-      r->have_pairs = true;
+      AddCount(p, &r->board.pairs);
+      r->board.have_pairs = true;
       if (!r->opt.preview_path.empty())
         gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PreviewObsProbe, r, nullptr);
       gst_object_unref(p);
@@ -368,15 +346,15 @@ void InstallProbes(Run* r) {
     gst_object_unref(as);
   }
   std::vector<GstElement*> all = AllElements(bin);
-  if (r->cams.empty()) {  // no tracker: count what each source makes
+  if (r->board.cams.empty()) {  // no tracker: count what each source makes
     for (GstElement* e : all) {
       if (GST_IS_BIN(e) || e->numsinkpads > 0 || e->numsrcpads == 0 ||
           !(GST_OBJECT_FLAG_IS_SET(e, GST_ELEMENT_FLAG_SOURCE)))
         continue;
       if (GstPad* p = gst_element_get_static_pad(e, "src")) {
-        r->cams.push_back(std::make_unique<Counter>());
-        r->cams.back()->label = GST_OBJECT_NAME(e);
-        AddCount(p, r->cams.back().get());
+        r->board.cams.push_back(std::make_unique<sg::Counter>());
+        r->board.cams.back()->label = GST_OBJECT_NAME(e);
+        AddCount(p, r->board.cams.back().get());
         gst_object_unref(p);
       }
     }
@@ -384,7 +362,7 @@ void InstallProbes(Run* r) {
   if (GstElement* st = FindByFactory(bin, "stereotriangulate")) {
     if (GstPad* p = gst_element_get_static_pad(st, "src")) {
       static PoseProbe probe;
-      probe = {&r->poses_in, &r->poses_valid, r->invalid_reason};
+      probe = {&r->board.poses_in, &r->board.poses_valid, r->board.invalid_reason};
       gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PoseCountProbe, &probe, nullptr);
       if (!r->opt.preview_path.empty()) {
         gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PreviewPoseProbe, r, nullptr);
@@ -400,15 +378,15 @@ void InstallProbes(Run* r) {
         }
         g_free(path);
       }
-      r->have_poses = true;
+      r->board.have_poses = true;
       gst_object_unref(p);
     }
     gst_object_unref(st);
   }
   if (GstElement* pf = FindByFactory(bin, "posefilter")) {
     if (GstPad* p = gst_element_get_static_pad(pf, "src")) {
-      AddCount(p, &r->states);
-      r->have_states = true;
+      AddCount(p, &r->board.states);
+      r->board.have_states = true;
       if (!r->opt.latency_path.empty()) {
         gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, LatencyState, &r->latency, nullptr);
         gst_pad_add_probe(p,
@@ -424,8 +402,8 @@ void InstallProbes(Run* r) {
     if (FactoryName(e) == "queue" && IsRecordingElement(GST_OBJECT(e))) {
       GstPad* sink = gst_element_get_static_pad(e, "sink");
       GstPad* src = gst_element_get_static_pad(e, "src");
-      AddCount(sink, &r->rec_in);
-      AddCount(src, &r->rec_out);
+      AddCount(sink, &r->board.rec_in);
+      AddCount(src, &r->board.rec_out);
       gst_object_unref(sink);
       gst_object_unref(src);
       r->rec_queues.push_back(GST_ELEMENT(gst_object_ref(e)));
@@ -436,190 +414,21 @@ void InstallProbes(Run* r) {
 
 double Elapsed(Run* r) { return (g_get_monotonic_time() - r->start_us) / 1e6; }
 
-// Reads a field of any numeric type as a double.
-bool NumField(const GstStructure* s, const char* name, double* out) {
-  const GValue* v = gst_structure_get_value(s, name);
-  if (!v) return false;
-  GValue d = G_VALUE_INIT;
-  g_value_init(&d, G_TYPE_DOUBLE);
-  bool ok = g_value_transform(v, &d);
-  if (ok) *out = g_value_get_double(&d);
-  g_value_unset(&d);
-  return ok;
-}
-
-// The first of several field names that the structure has (element authors differ).
-// Run-long means of arucostereo's per-interval timing figures (msg_mutex held).
-void AccumulateDetector(Run* r, const GstStructure* s) {
-  double pairs;
-  if (!gst_structure_has_name(s, "arucostereo-stats") || !NumField(s, "pairs", &pairs)) return;
-  const double n = pairs - r->det_last_pairs;
-  r->det_last_pairs = pairs;
-  if (n <= 0) return;
-  r->det_pairs += n;
-  for (const char* k : {"left-ms", "right-ms", "pair-ms", "pair-cpu-ms"}) {
-    double v;
-    if (NumField(s, k, &v)) r->det_sum[k] += v * n;
-  }
-}
-
-// The detector's figures from its latest arucostereo-stats message (if any).
-std::string DetectorStatus(Run* r, std::map<std::string, std::string>* stats) {
-  std::lock_guard<std::mutex> lock(r->msg_mutex);
-  const GstStructure* s = nullptr;
-  for (auto& kv : r->last_msg)
-    if (g_str_has_prefix(gst_structure_get_name(kv.second), "arucostereo")) s = kv.second;
-  if (!s) return "";
-  std::string out;
-  char buf[96];
-  double v, l = 0, rr = 0;
-  if (NumField(s, "pair-ms", &v)) {
-    std::snprintf(buf, sizeof buf, "detect %.1f ms", v);
-    out += buf;
-  }
-  if (NumField(s, "dropped-left", &l) | NumField(s, "dropped-right", &rr)) {
-    std::snprintf(buf, sizeof buf, "%sunpaired %.0f/%.0f", out.empty() ? "" : ", ", l, rr);
-    out += buf;
-    if (stats) {
-      (*stats)["unpaired_left"] = std::to_string(static_cast<uint64_t>(l));
-      (*stats)["unpaired_right"] = std::to_string(static_cast<uint64_t>(rr));
-    }
-  }
-  if (stats && r->det_pairs > 0) {  // detect_pair_cpu_ms: both workers' CPU per pair
-    for (const auto& kv : r->det_sum) {
-      std::string key = "detect_" + kv.first;
-      std::replace(key.begin(), key.end(), '-', '_');
-      std::snprintf(buf, sizeof buf, "%.3f", kv.second / r->det_pairs);
-      (*stats)[key] = buf;
-    }
-  }
-  if (NumField(s, "timeouts", &v) && v > 0) {
-    std::snprintf(buf, sizeof buf, ", %.0f camera timeouts", v);
-    out += buf;
-  }
-  return out;
-}
-
-// The robot part, from rsisink's latest element message; tolerant of missing fields.
-std::string RobotStatus(Run* r, std::map<std::string, std::string>* stats) {
-  std::lock_guard<std::mutex> lock(r->msg_mutex);
-  const GstStructure* s = nullptr;
-  for (auto& kv : r->last_msg) {
-    const gchar* n = gst_structure_get_name(kv.second);
-    if (g_str_has_prefix(n, "rsisink")) s = kv.second;
-  }
-  if (!s) return "";
-  std::string out = "robot";
-  if (const gchar* st = gst_structure_get_string(s, "state")) {
-    out += std::string(" ") + st;
-    if (stats) (*stats)["robot_state"] = st;
-  }
-  double v;
-  char buf[96];
-  if (NumField(s, "answered", &v)) {
-    std::snprintf(buf, sizeof buf, " | RSI %.0f answered", v);
-    out += buf;
-    if (stats) (*stats)["rsi_answered"] = std::to_string(static_cast<uint64_t>(v));
-  }
-  if (NumField(s, "late", &v)) {
-    std::snprintf(buf, sizeof buf, ", %.0f late", v);
-    out += buf;
-    if (stats) (*stats)["rsi_late"] = std::to_string(static_cast<uint64_t>(v));
-  }
-  if (NumField(s, "answer-p999-us", &v)) {
-    std::snprintf(buf, sizeof buf, ", p99.9 %.0f us", v);
-    out += buf;
-    if (stats) (*stats)["rsi_answer_p999_us"] = buf + 9;
-  }
-  return out;
-}
-
-// dt: seconds since the last line (rates over that interval); dt < 0: rates over the whole run.
+// The status line (StatusBoard) with the recording queues' current level.
 std::string StatusLine(Run* r, double dt, std::map<std::string, std::string>* stats) {
-  std::string line;
-  char buf[160];
-  const double whole = Elapsed(r);
-  auto rate = [dt, whole](Counter& c) {
-    const uint64_t n = c.n.load();
-    const double v = dt < 0 ? (whole > 0 ? n / whole : 0) : dt > 0 ? (n - c.last) / dt : 0;
-    c.last = n;
-    return v;
-  };
-  std::snprintf(buf, sizeof buf, "[%7.1f s]", Elapsed(r));
-  line += buf;
-  if (!r->cams.empty()) {
-    line += " cam";
-    for (auto& c : r->cams) {
-      std::snprintf(buf, sizeof buf, " %s %.1f", c->label.c_str(), rate(*c));
-      line += buf;
-      if (stats) (*stats)["frames_" + c->label] = std::to_string(c->n.load());
+  sg::RecordingStatus rec;
+  rec.present = !r->rec_queues.empty();
+  rec.failed = r->rec_failed;
+  if (!rec.failed)
+    for (GstElement* q : r->rec_queues) {
+      guint level = 0;
+      g_object_get(q, "current-level-buffers", &level, nullptr);
+      rec.queued += level;
     }
-    line += " fps";
-  }
-  if (r->have_pairs) {
-    std::snprintf(buf, sizeof buf, " | pairs %.1f/s (%llu)", rate(r->pairs),
-                  static_cast<unsigned long long>(r->pairs.n.load()));
-    line += buf;
-    if (stats) (*stats)["pairs"] = std::to_string(r->pairs.n.load());
-  }
-  const std::string detector = DetectorStatus(r, stats);
-  if (!detector.empty()) line += " | " + detector;
-  if (r->have_poses) {
-    const uint64_t all = r->poses_in.n.load(), valid = r->poses_valid.n.load();
-    rate(r->poses_in);
-    std::snprintf(buf, sizeof buf, " | tracked %.1f %% (%llu)", all ? 100.0 * valid / all : 0.0,
-                  static_cast<unsigned long long>(valid));
-    line += buf;
-    // The most frequent reason for invalid poses, so a low figure explains itself.
-    int top = -1;
-    for (int b = 0; b < kNumPoseReasons; ++b)
-      if (r->invalid_reason[b].n > 0 &&
-          (top < 0 || r->invalid_reason[b].n > r->invalid_reason[top].n))
-        top = b;
-    if (top >= 0 && valid < all) {
-      std::snprintf(buf, sizeof buf, ", lost mostly: %s", sg::MarkerPoseFlagName(top));
-      line += buf;
-    }
-    if (stats) {
-      (*stats)["poses"] = std::to_string(all);
-      (*stats)["poses_valid"] = std::to_string(valid);
-      for (int b = 0; b < kNumPoseReasons; ++b) {
-        std::string key = std::string("invalid_") + sg::MarkerPoseFlagName(b);
-        std::replace(key.begin(), key.end(), ' ', '_');
-        (*stats)[key] = std::to_string(r->invalid_reason[b].n.load());
-      }
-    }
-  }
-  if (r->have_states) {
-    std::snprintf(buf, sizeof buf, " | poses %.1f/s", rate(r->states));
-    line += buf;
-    if (stats) (*stats)["states"] = std::to_string(r->states.n.load());
-  }
-  const std::string robot = RobotStatus(r, stats);
-  if (!robot.empty()) line += " | " + robot;
-  if (!r->rec_queues.empty()) {
-    uint64_t level = 0;
-    if (!r->rec_failed)
-      for (GstElement* q : r->rec_queues) {
-        guint l = 0;
-        g_object_get(q, "current-level-buffers", &l, nullptr);
-        level += l;
-      }
-    const uint64_t in = r->rec_in.n.load(), out = r->rec_out.n.load();
-    const uint64_t dropped = in > out + level ? in - out - level : 0;
-    std::snprintf(buf, sizeof buf, " | rec %llu frames, %llu dropped%s",
-                  static_cast<unsigned long long>(out), static_cast<unsigned long long>(dropped),
-                  r->rec_failed ? " (STOPPED)" : "");
-    line += buf;
-    if (stats) {
-      (*stats)["rec_frames"] = std::to_string(out);
-      (*stats)["rec_dropped"] = std::to_string(dropped);
-      (*stats)["rec_failed"] = r->rec_failed ? "1" : "0";
-    }
-  }
-  return line;
+  return r->board.Line(Elapsed(r), dt, rec, stats);
 }
 
+// Reads a field of any numeric type as a double.
 void Quit(Run* r, int code) {
   if (r->finished) return;
   r->finished = true;
@@ -676,8 +485,8 @@ gboolean OnTick(gpointer data) {
   // A camera that stops while the others go on: say so once (tracking halts and rsisink holds
   // the robot by itself; this names the cause).
   bool any_moving = false;
-  for (auto& c : r->cams) any_moving |= c->n.load() != c->seen;
-  for (auto& c : r->cams) {
+  for (auto& c : r->board.cams) any_moving |= c->n.load() != c->seen;
+  for (auto& c : r->board.cams) {
     const uint64_t n = c->n.load();
     if (n != c->seen || !c->moved_us) {
       if (c->reported && n != c->seen)
@@ -839,11 +648,7 @@ gboolean OnBus(GstBus*, GstMessage* m, gpointer data) {
                      str);
         g_free(str);
       }
-      std::lock_guard<std::mutex> lock(r->msg_mutex);
-      AccumulateDetector(r, s);
-      GstStructure*& slot = r->last_msg[GST_OBJECT_NAME(GST_MESSAGE_SRC(m))];
-      if (slot) gst_structure_free(slot);
-      slot = gst_structure_copy(s);
+      r->board.TakeMessage(GST_OBJECT_NAME(GST_MESSAGE_SRC(m)), s);
       break;
     }
     case GST_MESSAGE_STATE_CHANGED:
@@ -956,16 +761,14 @@ void WriteStats(Run* r) {
   stats["clock"] = r->opt.realtime_clock ? "realtime" : "monotonic";
   {
     // Every field of each element's latest message ("rsisink-stats.late-host=0"): all counters.
-    std::lock_guard<std::mutex> lock(r->msg_mutex);
-    for (auto& kv : r->last_msg) {
-      const GstStructure* m = kv.second;
+    r->board.ForEachMessage([&stats](const GstStructure* m) {
       for (int i = 0; i < gst_structure_n_fields(m); ++i) {
         const gchar* field = gst_structure_nth_field_name(m, i);
         gchar* value = gst_value_serialize(gst_structure_get_value(m, field));
         if (value) stats[std::string(gst_structure_get_name(m)) + "." + field] = value;
         g_free(value);
       }
-    }
+    });
   }
   if (FILE* f = std::fopen(r->opt.stats_path.c_str(), "w")) {
     for (auto& kv : stats) std::fprintf(f, "%s=%s\n", kv.first.c_str(), kv.second.c_str());
@@ -1080,7 +883,6 @@ int main(int argc, char** argv) {
   WriteLatency(&r);
   gst_element_set_state(r.pipeline, GST_STATE_NULL);
   if (r.exit_code == 4) std::fprintf(stderr, "sg-run: finished, but the recording failed\n");
-  for (auto& kv : r.last_msg) gst_structure_free(kv.second);
   for (GstElement* q : r.rec_queues) gst_object_unref(q);
   gst_object_unref(bus);
   gst_object_unref(r.pipeline);

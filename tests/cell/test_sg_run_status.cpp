@@ -1,0 +1,116 @@
+// sg-run's status line (tools/sg-run/status_board.h): what the counters and the elements'
+// messages make of it, and the final figures (--stats).
+#include <map>
+#include <string>
+
+#include "sgtest.h"
+#include "status_board.h"
+
+namespace {
+
+void Has(const std::string &line, const char *needle) {
+  ck_assert_msg(line.find(needle) != std::string::npos, "'%s' lacks '%s'", line.c_str(), needle);
+}
+
+GstStructure *Parse(const char *text) {
+  GstStructure *s = gst_structure_from_string(text, nullptr);
+  ck_assert_msg(s != nullptr, "cannot parse %s", text);
+  return s;
+}
+
+}  // namespace
+
+GST_START_TEST(test_counters_and_rates) {
+  sg::StatusBoard b;
+  b.cams.push_back(std::make_unique<sg::Counter>());
+  b.cams[0]->label = "left";
+  b.cams[0]->n = 100;
+  b.have_pairs = b.have_poses = b.have_states = true;
+  b.pairs.n = 98;
+  b.poses_in.n = 98;
+  b.poses_valid.n = 49;
+  b.invalid_reason[0].n = 40;  // no marker
+  b.invalid_reason[5].n = 9;   // one view
+  b.states.n = 98;
+  std::string line = b.Line(2.0, 2.0, {}, nullptr);
+  Has(line, "[    2.0 s]");
+  Has(line, "cam left 50.0 fps");
+  Has(line, "pairs 49.0/s (98)");
+  Has(line, "tracked 50.0 % (49), lost mostly: no marker");
+  Has(line, "poses 49.0/s");
+  ck_assert_msg(line.find("rec ") == std::string::npos, "%s", line.c_str());
+  // The next interval's rate counts only what came since.
+  b.pairs.n = 148;
+  line = b.Line(3.0, 1.0, {}, nullptr);
+  Has(line, "pairs 50.0/s (148)");
+  // Whole-run averages and the final figures.
+  std::map<std::string, std::string> stats;
+  line = b.Line(4.0, -1, {}, &stats);
+  Has(line, "pairs 37.0/s (148)");
+  ck_assert_str_eq(stats.at("pairs").c_str(), "148");
+  ck_assert_str_eq(stats.at("poses_valid").c_str(), "49");
+  ck_assert_str_eq(stats.at("invalid_no_marker").c_str(), "40");
+  ck_assert_str_eq(stats.at("invalid_one_view").c_str(), "9");
+  ck_assert_str_eq(stats.at("frames_left").c_str(), "100");
+}
+GST_END_TEST;
+
+GST_START_TEST(test_recording_part) {
+  sg::StatusBoard b;
+  b.rec_in.n = 100;
+  b.rec_out.n = 90;
+  sg::RecordingStatus rec;
+  rec.present = true;
+  rec.queued = 4;  // 100 in, 90 written, 4 queued: 6 dropped by the leaky queues
+  std::map<std::string, std::string> stats;
+  Has(b.Line(1, 1, rec, &stats), "rec 90 frames, 6 dropped");
+  ck_assert_str_eq(stats.at("rec_failed").c_str(), "0");
+  rec.failed = true;  // a failed branch's queues no longer count
+  Has(b.Line(1, 1, rec, &stats), "rec 90 frames, 10 dropped (STOPPED)");
+  ck_assert_str_eq(stats.at("rec_failed").c_str(), "1");
+}
+GST_END_TEST;
+
+GST_START_TEST(test_element_messages) {
+  sg::StatusBoard b;
+  GstStructure *det1 = Parse(
+      "arucostereo-stats, pairs=(guint64)50, pair-ms=(double)2.0, pair-cpu-ms=(double)3.0, "
+      "dropped-left=(guint64)1, dropped-right=(guint64)2, timeouts=(guint64)0");
+  GstStructure *det2 = Parse(
+      "arucostereo-stats, pairs=(guint64)150, pair-ms=(double)4.0, pair-cpu-ms=(double)5.0, "
+      "dropped-left=(guint64)1, dropped-right=(guint64)3, timeouts=(guint64)7");
+  GstStructure *rsi = Parse(
+      "rsisink-stats, state=(string)tracking, answered=(guint64)1234, late=(guint64)2, "
+      "answer-p999-us=(double)361.4");
+  b.TakeMessage("det", det1);
+  b.TakeMessage("det", det2);
+  b.TakeMessage("rsi", rsi);
+  std::map<std::string, std::string> stats;
+  const std::string line = b.Line(1, 1, {}, &stats);
+  Has(line, "detect 4.0 ms, unpaired 1/3, 7 camera timeouts");  // the latest message
+  Has(line, "robot tracking | RSI 1234 answered, 2 late, p99.9 361 us");
+  // Run-long means weighted by each interval's pairs: (50 * 2 + 100 * 4) / 150.
+  SG_ASSERT_NEAR(std::stod(stats.at("detect_pair_ms")), 500.0 / 150, 1e-3);
+  SG_ASSERT_NEAR(std::stod(stats.at("detect_pair_cpu_ms")), 650.0 / 150, 1e-3);
+  ck_assert_str_eq(stats.at("robot_state").c_str(), "tracking");
+  ck_assert_str_eq(stats.at("rsi_late").c_str(), "2");
+  int messages = 0;
+  b.ForEachMessage([&messages](const GstStructure *) { ++messages; });
+  ck_assert_int_eq(messages, 2);  // one per element
+  gst_structure_free(det1);
+  gst_structure_free(det2);
+  gst_structure_free(rsi);
+}
+GST_END_TEST;
+
+static Suite *sg_run_status_suite(void) {
+  Suite *s = suite_create("sg_run_status");
+  TCase *tc = tcase_create("status");
+  tcase_add_test(tc, test_counters_and_rates);
+  tcase_add_test(tc, test_recording_part);
+  tcase_add_test(tc, test_element_messages);
+  suite_add_tcase(s, tc);
+  return s;
+}
+
+GST_CHECK_MAIN(sg_run_status);
