@@ -346,8 +346,8 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
       y[best].tail<3>().norm() > config_.max_jump_deg * kDeg)
     reject |= kStateJumpRejected;
   const Model& last = c->m[c->mu[0] >= c->mu[1] ? 0 : 1];
-  if ((z.p - last.p).norm() > config_.max_speed_mm_s * dt ||
-      LogRotation(z.q * last.q.conjugate()).norm() > config_.max_angular_speed_deg_s * kDeg * dt)
+  if ((z.p - last.p).norm() > config_.reject_speed_mm_s * dt ||
+      LogRotation(z.q * last.q.conjugate()).norm() > config_.reject_angular_speed_deg_s * kDeg * dt)
     reject |= kStateJumpRejected;
   if (reject) {
     if (++c->consecutive_rejects >= std::max(1, config_.reinit_after)) {

@@ -62,14 +62,14 @@ struct FilterConfig {
   int fixed_model = -1;                   // -1: IMM; 0 / 1: only the quiet / moving model
 
   // --- Outlier rejection (ESKF) ---
-  double gate = 30;              // chi-square threshold of the 6-DoF innovation (0: off)
-  double outlier_prior = 0.01;   // prior probability of an outlier pose (0: test off)
-  double outlier_sigma_mm = 5;   // spread of outlier jumps (position)
-  double outlier_sigma_deg = 5;  // spread of outlier jumps (rotation)
-  double max_jump_mm = 30;       // hard limit: distance from the prediction
-  double max_jump_deg = 20;      // hard limit: rotation from the prediction
-  double max_speed_mm_s = 3000;  // hard limit: implied speed since the last accepted pose
-  double max_angular_speed_deg_s = 1000;
+  double gate = 30;                 // chi-square threshold of the 6-DoF innovation (0: off)
+  double outlier_prior = 0.01;      // prior probability of an outlier pose (0: test off)
+  double outlier_sigma_mm = 5;      // spread of outlier jumps (position)
+  double outlier_sigma_deg = 5;     // spread of outlier jumps (rotation)
+  double max_jump_mm = 30;          // hard limit: distance from the prediction
+  double max_jump_deg = 20;         // hard limit: rotation from the prediction
+  double reject_speed_mm_s = 3000;  // hard limit: implied speed since the last accepted pose
+  double reject_angular_speed_deg_s = 1000;
   int reinit_after = 3;       // consecutive rejections that re-initialise the filter
   size_t replay_window = 32;  // measurements kept to re-fuse a late (out-of-order) one
 

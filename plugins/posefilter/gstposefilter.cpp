@@ -73,6 +73,7 @@ struct DoubleProp {
   const char *name, *blurb;
   double min, max;
   double sg::FilterConfig::*field;
+  bool deprecated = false;  // an old name kept for pipelines that use it
 };
 static const DoubleProp kDoubleProps[] = {
     {"max-age", "Answers whose newest measurement is older than this are stale (invalid) (ms)", 1,
@@ -122,11 +123,11 @@ static const DoubleProp kDoubleProps[] = {
      &sg::FilterConfig::max_jump_mm},
     {"max-rotation-jump", "eskf: reject a pose rotated this far from the prediction (deg)", 0, 360,
      &sg::FilterConfig::max_jump_deg},
-    {"max-speed", "eskf: reject a pose implying a faster motion since the last accepted (mm/s)", 0,
-     1e7, &sg::FilterConfig::max_speed_mm_s},
-    {"max-angular-speed",
+    {"reject-speed", "eskf: reject a pose implying a faster motion since the last accepted (mm/s)",
+     0, 1e7, &sg::FilterConfig::reject_speed_mm_s},
+    {"reject-angular-speed",
      "eskf: reject a pose implying a faster rotation since the last accepted (deg/s)", 0, 1e7,
-     &sg::FilterConfig::max_angular_speed_deg_s},
+     &sg::FilterConfig::reject_angular_speed_deg_s},
     {"seed-q-position", "seed: Q = diag(0, q) of x, y, z, added per robot request ((mm/s)^2)", 0,
      1e9, &sg::FilterConfig::seed_q_position},
     {"seed-r-position", "seed: R of x, y, z (mm^2)", 1e-12, 1e9,
@@ -135,6 +136,11 @@ static const DoubleProp kDoubleProps[] = {
      1e9, &sg::FilterConfig::seed_q_angle},
     {"seed-r-angle", "seed: R of the sine/cosine filters (dimensionless^2)", 1e-15, 1e3,
      &sg::FilterConfig::seed_r_angle},
+    // rsisink's max-speed is the robot's speed limit; these were the same words for the gate.
+    {"max-speed", "Deprecated: the old name of reject-speed (mm/s)", 0, 1e7,
+     &sg::FilterConfig::reject_speed_mm_s, true},
+    {"max-angular-speed", "Deprecated: the old name of reject-angular-speed (deg/s)", 0, 1e7,
+     &sg::FilterConfig::reject_angular_speed_deg_s, true},
 };
 constexpr int kNumDoubleProps = sizeof(kDoubleProps) / sizeof(kDoubleProps[0]);
 
@@ -416,7 +422,8 @@ static void gst_pose_filter_class_init(GstPoseFilterClass *klass) {
     const DoubleProp &p = kDoubleProps[i];
     g_object_class_install_property(
         gobject_class, PROP_DOUBLE_FIRST + i,
-        g_param_spec_double(p.name, p.name, p.blurb, p.min, p.max, d.*(p.field), rw));
+        g_param_spec_double(p.name, p.name, p.blurb, p.min, p.max, d.*(p.field),
+                            p.deprecated ? static_cast<GParamFlags>(rw | G_PARAM_DEPRECATED) : rw));
   }
 
   gst_element_class_add_static_pad_template(element_class, &sink_template);

@@ -256,6 +256,24 @@ GST_START_TEST(test_dejitter_from_caps) {
 }
 GST_END_TEST;
 
+GST_START_TEST(test_old_gate_names_are_aliases) {
+  // max-speed / max-angular-speed were the gate's names (rsisink's max-speed is the robot's
+  // limit): the old names still set the same settings, marked deprecated.
+  GstElement *f = gst_element_factory_make("posefilter", nullptr);
+  ck_assert(f != nullptr);
+  double speed = 0, angular = 0;
+  g_object_set(f, "max-speed", 1234.0, "max-angular-speed", 321.0, nullptr);
+  g_object_get(f, "reject-speed", &speed, "reject-angular-speed", &angular, nullptr);
+  ck_assert(speed == 1234.0 && angular == 321.0);
+  g_object_set(f, "reject-speed", 99.0, nullptr);
+  g_object_get(f, "max-speed", &speed, nullptr);
+  ck_assert(speed == 99.0);
+  GParamSpec *old = g_object_class_find_property(G_OBJECT_GET_CLASS(f), "max-speed");
+  ck_assert(old && (old->flags & G_PARAM_DEPRECATED));
+  gst_object_unref(f);
+}
+GST_END_TEST;
+
 static Suite *posefilter_suite(void) {
   Suite *s = suite_create("posefilter");
   TCase *tc = tcase_create("general");
@@ -265,6 +283,7 @@ static Suite *posefilter_suite(void) {
   tcase_add_test(tc, test_seed_model);
   tcase_add_test(tc, test_queries_from_another_thread);
   tcase_add_test(tc, test_dejitter_from_caps);
+  tcase_add_test(tc, test_old_gate_names_are_aliases);
   return s;
 }
 
