@@ -269,8 +269,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  auto traj = sg::MakeTrajectory("hand:seed=" + std::to_string(seed));
-  auto train_traj = sg::MakeTrajectory("hand:seed=" + std::to_string(train_seed));
+  auto traj = sg::MakeTrajectory("hand:random-seed=" + std::to_string(seed));
+  auto train_traj = sg::MakeTrajectory("hand:random-seed=" + std::to_string(train_seed));
   std::printf("trajectory %s, %.0f s; seed model tuned on %s\n", traj->Describe().c_str(), seconds,
               train_traj->Describe().c_str());
   const Sim train = Simulate(*train_traj, std::min(seconds, 60.0), train_seed, true);

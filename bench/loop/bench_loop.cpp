@@ -82,7 +82,7 @@ std::string Spec(const Case& c, double* engage_s) {
     std::snprintf(b, sizeof b, "figure8:period=%.3f,ax=%g,ay=%g,az=40,rot=20", period, ax, ay);
     *engage_s = period / 2;  // the crossing at phase 180 deg
   } else {
-    std::snprintf(b, sizeof b, "hand:seed=3,vmin=%g,vmax=%g", c.peak_mm_s, c.peak_mm_s);
+    std::snprintf(b, sizeof b, "hand:random-seed=3,vmin=%g,vmax=%g", c.peak_mm_s, c.peak_mm_s);
     *engage_s = 0;  // at rest at the centre
   }
   return b;

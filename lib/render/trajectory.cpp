@@ -80,7 +80,9 @@ class Rng {
 // Parameters of a spec "name:key=value,...": each key must be known and numeric.
 class Params {
  public:
-  Params(const std::string& spec, const std::string& body, std::map<std::string, double> defaults)
+  // ALIASES: old key -> key, for specs written before a key was renamed.
+  Params(const std::string& spec, const std::string& body, std::map<std::string, double> defaults,
+         const std::map<std::string, std::string>& aliases = {})
       : spec_(spec), values_(std::move(defaults)) {
     std::stringstream ss(body);
     std::string item;
@@ -90,6 +92,7 @@ class Params {
       if (eq == std::string::npos)
         throw TrajectoryError("trajectory '" + spec + "': '" + item + "' is not key=value");
       std::string key = item.substr(0, eq), text = item.substr(eq + 1);
+      if (auto alias = aliases.find(key); alias != aliases.end()) key = alias->second;
       auto it = values_.find(key);
       if (it == values_.end()) {
         std::string known;
@@ -225,7 +228,7 @@ class HandTrajectory : public Trajectory {
  public:
   HandTrajectory(const Params& p, const TrajectoryFrame& f) : f_(f), desc_(p.Describe("hand")) {
     const double vmin = p["vmin"], vmax = p["vmax"], wmax = p["wmax"], length = p["length"];
-    Rng rng(static_cast<uint64_t>(p["seed"]));
+    Rng rng(static_cast<uint64_t>(p["random-seed"]));
     const Eigen::Vector3d box(150, 80, 50);  // workspace half-extent (mm)
     const double rot = 25;                   // deg per workspace axis
     Eigen::Vector3d pos = Eigen::Vector3d::Zero();
@@ -385,17 +388,18 @@ std::unique_ptr<Trajectory> MakeTrajectory(const std::string& spec, const Trajec
   }
   if (name == "hand") {
     Params p(spec, rest,
-             {{"seed", 1}, {"vmin", 100}, {"vmax", 500}, {"wmax", 90}, {"length", 600}});
+             {{"random-seed", 1}, {"vmin", 100}, {"vmax", 500}, {"wmax", 90}, {"length", 600}},
+             {{"seed", "random-seed"}});  // "seed" alone names the seed project's baseline
     p.Require(p["vmin"] > 0 && p["vmax"] >= p["vmin"], "need 0 < vmin <= vmax (mm/s)");
     p.Require(p["wmax"] > 0, "wmax must be > 0 (deg/s)");
     p.Require(p["length"] > 0 && p["length"] <= 86400, "length must be in (0, 86400] (s)");
-    p.Require(p["seed"] >= 0 && p["seed"] == std::floor(p["seed"]),
-              "seed must be a non-negative integer");
+    p.Require(p["random-seed"] >= 0 && p["random-seed"] == std::floor(p["random-seed"]),
+              "random-seed must be a non-negative integer");
     return std::make_unique<HandTrajectory>(p, f);
   }
   throw TrajectoryError("unknown trajectory '" + spec +
                         "' (expected figure8[:period=S,...], static[:x=..,...], csv:PATH or "
-                        "hand[:seed=N,...])");
+                        "hand[:random-seed=N,...])");
 }
 
 }  // namespace sg

@@ -14,11 +14,11 @@
 //       Poses from a pose CSV (lib/core/pose_csv.h, e.g. a ground-truth or posesink file):
 //       linear interpolation of position, slerp of orientation, held at the ends; invalid rows
 //       are skipped.
-//   hand[:seed=1,vmin=100,vmax=500,wmax=90,length=600]
-//       A seeded hand-like motion: minimum-jerk moves between random targets in the workspace
-//       box, peak speed per move in [vmin, vmax] mm/s, angular rate <= wmax deg/s, stops of
-//       0-1.5 s and direction changes; it starts and ends at the centre at rest and repeats
-//       after `length` seconds.
+//   hand[:random-seed=1,vmin=100,vmax=500,wmax=90,length=600]
+//       A hand-like motion, the same for the same random-seed (the old key seed= still
+//       works): minimum-jerk moves between random targets in the workspace box, peak speed per
+//       move in [vmin, vmax] mm/s, angular rate <= wmax deg/s, stops of 0-1.5 s and direction
+//       changes; it starts and ends at the centre at rest and repeats after `length` seconds.
 //
 // The workspace frame (TrajectoryFrame): origin at the point where the two optical axes cross
 // (closest approach), z pointing away from the rig along the bisector of the two viewing

@@ -21,7 +21,8 @@
  *     num-buffers=500 ! video/x-raw,framerate=50/1 ! videoconvert ! autovideosink
  * ]|
  * Trajectory specs (lib/render/trajectory.h): figure8[:period=8,ax=150,ay=80,az=40,rot=25],
- * static[:x=..,y=..,z=..,a=..,b=..,c=..,abs=0], csv:PATH, hand[:seed=1,vmin=100,vmax=500,wmax=90].
+ * static[:x=..,y=..,z=..,a=..,b=..,c=..,abs=0], csv:PATH,
+ * hand[:random-seed=1,vmin=100,vmax=500,wmax=90].
  */
 #ifdef HAVE_CONFIG_H
 #include "config.h"
@@ -63,7 +64,8 @@ enum {
   PROP_MARKER_SIZE,
   PROP_MARKER_ID,
   PROP_DICTIONARY,
-  PROP_SEED,
+  PROP_RANDOM_SEED,
+  PROP_SEED,  // the old name of random-seed ("seed" alone names the seed project's baseline)
   PROP_IS_LIVE,
   PROP_TRUTH_LOCATION,
   PROP_NOISE,
@@ -146,6 +148,7 @@ static void gst_virtual_rig_src_set_property(GObject *object, guint prop_id, con
     case PROP_DICTIONARY:
       s.dictionary = str();
       break;
+    case PROP_RANDOM_SEED:
     case PROP_SEED:
       s.render.seed = g_value_get_uint64(value);
       break;
@@ -212,6 +215,7 @@ static void gst_virtual_rig_src_get_property(GObject *object, guint prop_id, GVa
     case PROP_DICTIONARY:
       g_value_set_string(value, s.dictionary.c_str());
       break;
+    case PROP_RANDOM_SEED:
     case PROP_SEED:
       g_value_set_uint64(value, s.render.seed);
       break;
@@ -426,7 +430,7 @@ static void gst_virtual_rig_src_class_init(GstVirtualRigSrcClass *klass) {
       g_param_spec_string("trajectory", "Trajectory",
                           "Motion of the body: figure8[:period=S,ax=MM,ay=MM,az=MM,rot=DEG], "
                           "static[:x=MM,y=MM,z=MM,a=DEG,b=DEG,c=DEG,abs=0|1], csv:PATH, "
-                          "hand[:seed=N,vmin=MM/S,vmax=MM/S,wmax=DEG/S,length=S]",
+                          "hand[:random-seed=N,vmin=MM/S,vmax=MM/S,wmax=DEG/S,length=S]",
                           DEFAULT_TRAJECTORY, rw));
   g_object_class_install_property(
       gobject_class, PROP_BODY,
@@ -447,9 +451,14 @@ static void gst_virtual_rig_src_class_init(GstVirtualRigSrcClass *klass) {
       g_param_spec_string("dictionary", "Dictionary",
                           "OpenCV ArUco dictionary of the single marker", DEFAULT_DICTIONARY, rw));
   g_object_class_install_property(
+      gobject_class, PROP_RANDOM_SEED,
+      g_param_spec_uint64("random-seed", "Random seed",
+                          "Seed of the random noise and the cluttered background", 0, G_MAXUINT64,
+                          0, rw));
+  g_object_class_install_property(
       gobject_class, PROP_SEED,
-      g_param_spec_uint64("seed", "Seed", "Seed of the noise and the cluttered background", 0,
-                          G_MAXUINT64, 0, rw));
+      g_param_spec_uint64("seed", "Seed", "Deprecated: the old name of random-seed", 0, G_MAXUINT64,
+                          0, static_cast<GParamFlags>(rw | G_PARAM_DEPRECATED)));
   g_object_class_install_property(
       gobject_class, PROP_IS_LIVE,
       g_param_spec_boolean("is-live", "Is live", "Pace the frames by the pipeline clock", FALSE,

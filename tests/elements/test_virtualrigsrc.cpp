@@ -111,7 +111,7 @@ GST_END_TEST;
 
 // Left and right: same PTS, different views; each frame byte-identical to lib/render's.
 GST_START_TEST(test_stereo_pair) {
-  const std::string common = "num-buffers=3 seed=4 noise=2 trajectory=figure8:period=4 ";
+  const std::string common = "num-buffers=3 random-seed=4 noise=2 trajectory=figure8:period=4 ";
   GstHarness *hl = Source(common + "camera=left");
   GstHarness *hr = Source(common + "camera=right");
   auto l = Pull(hl, 3), r = Pull(hr, 3);
@@ -147,7 +147,7 @@ GST_START_TEST(test_truth_and_occlusion) {
   const std::string body = SgSourcePath("data/virtual-cell/body.yml");
   // hidden from 40 ms to 80 ms: frames 2 and 3
   GstHarness *h = Source("num-buffers=6 noise=0 occlusion=40-80 body=" + body +
-                         " trajectory=hand:seed=2 truth-location=" + truth);
+                         " trajectory=hand:random-seed=2 truth-location=" + truth);
   auto bufs = Pull(h, 6);
   ExpectEos(h);
   gst_harness_teardown(h);  // stops the element: the file is complete
@@ -157,7 +157,7 @@ GST_START_TEST(test_truth_and_occlusion) {
   sg::VirtualRigSettings s;
   s.calibration = Calibration();
   s.body = body;
-  s.trajectory = "hand:seed=2";
+  s.trajectory = "hand:random-seed=2";
   sg::VirtualRigCamera ref(s);
   const std::string expect_visible[6] = {"1", "1", "0", "0", "1", "1"};
   for (size_t i = 0; i < rows.size(); ++i) {
@@ -295,6 +295,21 @@ GST_START_TEST(test_board) {
 }
 GST_END_TEST;
 
+GST_START_TEST(test_old_seed_name) {
+  // "seed" alone names the seed project's baseline; the random seed is random-seed, and the
+  // old property name still sets it, marked deprecated.
+  GstElement *src = gst_element_factory_make("virtualrigsrc", nullptr);
+  ck_assert(src != nullptr);
+  guint64 v = 0;
+  g_object_set(src, "seed", G_GUINT64_CONSTANT(17), nullptr);
+  g_object_get(src, "random-seed", &v, nullptr);
+  ck_assert(v == 17);
+  GParamSpec *old = g_object_class_find_property(G_OBJECT_GET_CLASS(src), "seed");
+  ck_assert(old && (old->flags & G_PARAM_DEPRECATED));
+  gst_object_unref(src);
+}
+GST_END_TEST;
+
 static Suite *virtualrigsrc_suite(void) {
   Suite *s = suite_create("virtualrigsrc");
   TCase *tc = tcase_create("general");
@@ -306,6 +321,7 @@ static Suite *virtualrigsrc_suite(void) {
   tcase_add_test(tc, test_live);
   tcase_add_test(tc, test_errors);
   tcase_add_test(tc, test_board);
+  tcase_add_test(tc, test_old_seed_name);
   return s;
 }
 

@@ -95,8 +95,8 @@ Error Score(const sg::FilterConfig &cfg, const Run &run, const sg::Trajectory &t
 }  // namespace
 
 GST_START_TEST(test_filter_beats_tuned_seed) {
-  const auto traj = sg::MakeTrajectory("hand:seed=1");
-  const auto train_traj = sg::MakeTrajectory("hand:seed=2");
+  const auto traj = sg::MakeTrajectory("hand:random-seed=1");
+  const auto train_traj = sg::MakeTrajectory("hand:random-seed=2");
   const Run run = Measure(*traj, 1), train = Measure(*train_traj, 2);
 
   // The seed gets its best position and angle noises on the training run (as bench_filter).

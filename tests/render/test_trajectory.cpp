@@ -136,7 +136,7 @@ GST_END_TEST;
 
 GST_START_TEST(test_hand) {
   Rig rig;
-  auto t = sg::MakeTrajectory("hand:seed=3,length=120", rig.frame);
+  auto t = sg::MakeTrajectory("hand:random-seed=3,length=120", rig.frame);
   const double dt = 0.002;
   const int64_t step = 2000000;
   std::vector<double> speed;
@@ -181,10 +181,13 @@ GST_START_TEST(test_hand) {
   // starts at rest at the centre; repeats after its length seamlessly
   SG_ASSERT_NEAR((t->At(0).position_mm - rig.frame.centre_mm).norm(), 0.0, 1e-9);
   // deterministic for a seed, different between seeds
-  auto again = sg::MakeTrajectory("hand:seed=3,length=120", rig.frame);
-  auto other = sg::MakeTrajectory("hand:seed=4,length=120", rig.frame);
+  auto again = sg::MakeTrajectory("hand:random-seed=3,length=120", rig.frame);
+  auto other = sg::MakeTrajectory("hand:random-seed=4,length=120", rig.frame);
   ck_assert(again->At(33333333333LL).position_mm == t->At(33333333333LL).position_mm);
   ck_assert((other->At(33333333333LL).position_mm - t->At(33333333333LL).position_mm).norm() > 1.0);
+  // seed= is the old name of random-seed: the same motion
+  auto old_name = sg::MakeTrajectory("hand:seed=3,length=120", rig.frame);
+  ck_assert(old_name->At(33333333333LL).position_mm == t->At(33333333333LL).position_mm);
 }
 GST_END_TEST;
 
@@ -248,7 +251,8 @@ GST_START_TEST(test_spec_errors) {
   expect("figure8:period=abc", "not a number");
   expect("figure8:period=0", "period");
   expect("figure8:period", "key=value");
-  expect("hand:seed=1.5", "seed");
+  expect("hand:random-seed=1.5", "random-seed must be a non-negative integer");
+  expect("hand:seed=1.5", "random-seed must be a non-negative integer");
   expect("hand:vmin=600", "vmin");
   expect("csv:", "csv:PATH");
   expect("csv:/nonexistent/x.csv", "/nonexistent/x.csv");

@@ -745,7 +745,7 @@ GST_START_TEST(test_usage) {
                           "--corrupt",
                           "--burst",
                           "--ipoc-jump",
-                          "--seed",
+                          "--random-seed",
                           "--no-realtime",
                           "--notation",
                           "--dead-time-cycles",

@@ -211,7 +211,7 @@ static void SingleMarker(const std::string &rig_props) {
 GST_START_TEST(test_single_marker_figure8) { SingleMarker(""); }
 GST_END_TEST;
 
-GST_START_TEST(test_single_marker_clutter) { SingleMarker("clutter=true seed=3"); }
+GST_START_TEST(test_single_marker_clutter) { SingleMarker("clutter=true random-seed=3"); }
 GST_END_TEST;
 
 // The three-face body of data/virtual-cell/body.yml: every visible face joins one fit.

@@ -80,11 +80,11 @@ const char* kUsage =
     "                       (default data/virtual-cell/calibration.yml)\n"
     "  --body FILE          marker body YAML (default data/virtual-cell/body.yml)\n"
     "  --trajectory SPEC    the body's motion, lib/render/trajectory.h: figure8[:period=8,...],\n"
-    "                       static[:x=..], hand[:seed=..], csv:FILE (default figure8)\n"
+    "                       static[:x=..], hand[:random-seed=..], csv:FILE (default figure8)\n"
     "  --hide START:SECONDS hide the marker from both cameras from START for SECONDS\n"
     "                       (trajectory time, s); may be repeated\n"
     "  --noise DN           sensor noise, Gaussian sigma in grey levels (default 1)\n"
-    "  --seed N             noise seed (default 1)\n"
+    "  --random-seed N      seed of the sensor noise (default 1; --seed is its old name)\n"
     "  --supersample N      render samples per pixel along each axis, 1..16 (default 4: the\n"
     "                       renderer's 8 costs about 2x the time per frame on this machine)\n"
     "  --width PX           pattern scene: image width (default 1920)\n"
@@ -287,7 +287,8 @@ int ParseArgs(int argc, char** argv, Options* o) {
                                     {"trajectory", required_argument, nullptr, kTraj},
                                     {"hide", required_argument, nullptr, kHide},
                                     {"noise", required_argument, nullptr, kNoise},
-                                    {"seed", required_argument, nullptr, kSeed},
+                                    {"random-seed", required_argument, nullptr, kSeed},
+                                    {"seed", required_argument, nullptr, kSeed},  // old name
                                     {"supersample", required_argument, nullptr, kSuper},
                                     {"rt-priority", required_argument, nullptr, kRt},
                                     {"cpu", required_argument, nullptr, kCpu},
@@ -361,7 +362,7 @@ int ParseArgs(int argc, char** argv, Options* o) {
         o->scene.noise_sigma = v;
         break;
       case kSeed:
-        if (!ParseDouble(optarg, &v) || v < 0) return bad("--seed", optarg);
+        if (!ParseDouble(optarg, &v) || v < 0) return bad("--random-seed", optarg);
         o->scene.seed = std::strtoull(optarg, nullptr, 10);
         break;
       case kSuper:

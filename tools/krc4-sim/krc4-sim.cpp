@@ -91,7 +91,8 @@ Fault injection (SET: "10,20-25" cycles and ranges, "%50" every 50th cycle, "p0.
   --burst-size N         telegrams in a burst including the current one (default 4)
   --ipoc-jump SET        advance IPOC by an extra --ipoc-jump-ms at these cycles
   --ipoc-jump-ms MS      size of an IPOC jump (default 1000)
-  --seed N               seed for "p" sets and random corruption (default 1)
+  --random-seed N        seed for "p" sets and random corruption (default 1; --seed is its
+                         old name)
   --stall SET            stall this emulator itself for --stall-ms before these cycles, as a
                          loaded host does; cycles it sends half a cycle or more behind time are
                          counted late_host, not towards RSITimeout (a real KRC4 never slips)
@@ -262,7 +263,8 @@ int main(int argc, char** argv) {
                                 {"burst-size", 1, nullptr, kBurstSize},
                                 {"ipoc-jump", 1, nullptr, kJump},
                                 {"ipoc-jump-ms", 1, nullptr, kJumpMs},
-                                {"seed", 1, nullptr, kSeed},
+                                {"random-seed", 1, nullptr, kSeed},
+                                {"seed", 1, nullptr, kSeed},  // the old name
                                 {"stall", 1, nullptr, kStall},
                                 {"stall-ms", 1, nullptr, kStallMs},
                                 {"csv", 1, nullptr, kCsv},
