@@ -11,10 +11,11 @@
 //   that just ended, max in [-0.1, +0.3] s around each stop of >= 0.3 s), the added lag (time
 //   shift that best aligns the output with the truth while moving) and the time per query.
 //
-// The seed's q and r are tuned by grid search on a different trajectory seed (training run):
+// The seed's q and r are tuned by grid search on a different random seed (training run):
 // position q, r minimise the position RMS; the sine/cosine q, r the rotation RMS.
 //
-// bench_filter [--seconds S] [--seed N] [--train-seed N] [--tune-eskf]
+// bench_filter [--seconds S] [--random-seed N] [--train-random-seed N] [--tune-eskf]
+// (--seed and --train-seed are the old names)
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -29,10 +30,10 @@
 #include <vector>
 
 #include "core/kuka_rotation.h"
+#include "core/pose_eigen.h"
 #include "filter/eskf.h"
 #include "filter/pose_filter.h"
 #include "render/trajectory.h"
-#include "core/pose_eigen.h"
 
 namespace {
 
@@ -101,9 +102,7 @@ struct Result {
 Eigen::Vector3d P(const sg::PoseState& s) {
   return {s.position_mm.x, s.position_mm.y, s.position_mm.z};
 }
-Eigen::Quaterniond Q(const sg::PoseState& s) {
-  return sg::ToEigen(s.orientation);
-}
+Eigen::Quaterniond Q(const sg::PoseState& s) { return sg::ToEigen(s.orientation); }
 
 Result Run(const FilterConfig& cfg, const Sim& sim, const sg::Trajectory& traj, bool full) {
   sg::PoseFilter f(cfg);
@@ -257,14 +256,19 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc)
       seconds = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
+    else if ((!std::strcmp(argv[i], "--random-seed") || !std::strcmp(argv[i], "--seed")) &&
+             i + 1 < argc)
       seed = std::atoll(argv[++i]);
-    else if (!std::strcmp(argv[i], "--train-seed") && i + 1 < argc)
+    else if ((!std::strcmp(argv[i], "--train-random-seed") ||
+              !std::strcmp(argv[i], "--train-seed")) &&
+             i + 1 < argc)
       train_seed = std::atoll(argv[++i]);
     else if (!std::strcmp(argv[i], "--tune-eskf"))
       tune_eskf = true;
     else {
-      std::fprintf(stderr, "usage: %s [--seconds S] [--seed N] [--train-seed N] [--tune-eskf]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--seconds S] [--random-seed N] [--train-random-seed N] "
+                   "[--tune-eskf]\n",
                    argv[0]);
       return 2;
     }
