@@ -97,7 +97,7 @@ namespace {
 struct RsiSinkImpl {
   sg::RsiAnswerer answerer;
   std::string registration_path;
-  int mode = 0;  // caps: 0 marker-pose, 1 pose-state
+  bool pose_state_input = false;  // caps: x-pose-state (else x-marker-pose)
 
   std::mutex pose_mu;  // the newest usable pose from a buffer
   bool have_pose = false;
@@ -576,7 +576,7 @@ static gboolean gst_rsi_sink_stop(GstBaseSink *sink) {
 static gboolean gst_rsi_sink_set_caps(GstBaseSink *sink, GstCaps *caps) {
   GstRsiSink *self = GST_RSI_SINK(sink);
   const GstStructure *s = gst_caps_get_structure(caps, 0);
-  self->impl->mode = gst_structure_has_name(s, sg::kPoseStateCaps) ? 1 : 0;
+  self->impl->pose_state_input = gst_structure_has_name(s, sg::kPoseStateCaps);
   GST_INFO_OBJECT(self, "pose input: %s", gst_structure_get_name(s));
   return TRUE;
 }
@@ -589,7 +589,7 @@ static GstFlowReturn gst_rsi_sink_render(GstBaseSink *sink, GstBuffer *buf) {
   std::string error;
   sg::BodyPose pose;
   bool ok = false, usable = false;
-  if (impl.mode == 1) {
+  if (impl.pose_state_input) {
     sg::PoseState st;
     ok = sg::Decode(map.data, map.size, &st, &error);
     usable = ok && sg::BodyPoseFromState(st, &pose);
