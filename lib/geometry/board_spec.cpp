@@ -36,8 +36,8 @@ BoardSpec ParseBoardSpec(const std::string& spec) {
   const bool charuco = !parts.empty() && parts[0] == "charuco";
   if (!(chess && parts.size() == 3) && !(charuco && (parts.size() == 4 || parts.size() == 5)))
     throw BoardError("board '" + spec +
-                      "': expected chessboard:COLSxROWS:SQUARE_MM (inner corners) or "
-                      "charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares)");
+                     "': expected chessboard:COLSxROWS:SQUARE_MM (inner corners) or "
+                     "charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT] (squares)");
   b.kind = chess ? BoardSpec::Kind::kChessboard : BoardSpec::Kind::kCharuco;
   const auto size = Split(parts[1], 'x');
   if (size.size() != 2) throw BoardError("board '" + spec + "': size must be COLSxROWS");
@@ -63,7 +63,7 @@ void ValidateBoard(const BoardSpec& b) {
   const bool chess = b.kind == BoardSpec::Kind::kChessboard;
   if (b.cols < (chess ? 2 : 3) || b.rows < (chess ? 2 : 3) || b.cols > 100 || b.rows > 100)
     throw BoardError(chess ? "a chessboard needs 2..100 inner corners per side"
-                            : "a ChArUco board needs 3..100 squares per side");
+                           : "a ChArUco board needs 3..100 squares per side");
   if (!(b.square_mm > 0)) throw BoardError("square size must be positive (mm)");
   if (!chess) {
     if (!(b.marker_mm > 0 && b.marker_mm < b.square_mm))
@@ -73,7 +73,7 @@ void ValidateBoard(const BoardSpec& b) {
     const int needed = b.cols * b.rows / 2;
     if (dict->bytesList.rows < needed)
       throw BoardError(b.dictionary + " has " + std::to_string(dict->bytesList.rows) +
-                        " ids, the board needs " + std::to_string(needed));
+                       " ids, the board needs " + std::to_string(needed));
   }
 }
 

@@ -28,9 +28,9 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "geometry/board_spec.h"
 #include "geometry/body.h"
 #include "geometry/calibration.h"
-#include "geometry/board_spec.h"
 #include "render/trajectory.h"
 
 namespace sg {

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "geometry/calibration.h"
 #include "geometry/board_spec.h"
+#include "geometry/calibration.h"
 #include "render/renderer.h"
 
 namespace sgtest {

@@ -125,8 +125,7 @@ GST_END_TEST;
 GST_START_TEST(test_a_violation_is_found) {
   // The check itself: an area that includes one above it, and GStreamer in lib/, are reported.
   const std::string root = SgTempDir();
-  for (const char *area : {"core", "rsi", "robot"})
-    g_mkdir((root + "/" + area).c_str(), 0755);
+  for (const char *area : {"core", "rsi", "robot"}) g_mkdir((root + "/" + area).c_str(), 0755);
   std::ofstream(root + "/rsi/bad.cpp") << "#include \"robot/guidance.h\"\n#include <gst/gst.h>\n";
   std::ofstream(root + "/robot/good.cpp")
       << "#include \"rsi/telegram.h\"\n#include \"core/wire.h\"\n";

@@ -21,13 +21,13 @@
 #include <utility>
 #include <vector>
 
-#include "geometry_fixtures.h"
-#include "rsi_loopback.h"
 #include "core/error.h"
 #include "core/wire.h"
 #include "geometry/body.h"
 #include "geometry/synthetic.h"
+#include "geometry_fixtures.h"
 #include "rsi/rsi_config.h"
+#include "rsi_loopback.h"
 #include "sgerror.h"
 #include "sgtest.h"
 

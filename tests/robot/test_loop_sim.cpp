@@ -12,8 +12,8 @@
 #include "core/data_path.h"
 #include "core/kuka_rotation.h"
 #include "filter/eskf.h"
-#include "loop_sim_trajectory.h"
 #include "loop/loop_sim.h"
+#include "loop_sim_trajectory.h"
 #include "sgtest.h"
 
 namespace {
