@@ -42,19 +42,16 @@
 
 #include <atomic>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 
 #include "core/wire.h"
-#include "geometry/body.h"
 #include "geometry/calibration.h"
 #include "geometry/camera_model.h"
 #include "sgerror.h"
 #include "sgposequery.h"
 #include "sgstereoinput.h"
 #include "vision/stereo_detector.h"
-#include "vision/stereo_pairing.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_aruco_stereo_debug);
 #define GST_CAT_DEFAULT gst_aruco_stereo_debug
@@ -214,8 +211,10 @@ static void PostStats(GstArucoStereo *self, GstClockTime now, bool final_) {
 }
 
 // Detects in the frames given (null = view absent) and pushes one x-aruco-stereo buffer.
-static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const GstClockTime t[2]) {
+static GstFlowReturn EmitPair(GstArucoStereo *self, const SgStereoPair &pair) {
   State *st = self->state;
+  GstBuffer *const *buf = pair.buf;
+  const GstClockTime *t = pair.t;
   sg::StereoObservation obs;
   sg::ViewObservation *views[2] = {&obs.left, &obs.right};
   GstVideoFrame frame[2];
@@ -257,7 +256,7 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
     views[v]->markers = std::move(res[v].markers);
     if (mapped[v]) st->window.AddView(v, res[v]);
   }
-  const int ref = buf[0] ? 0 : 1;
+  const int ref = pair.ref();
   const GstClockTime pts = t[ref];
   const GstClockTime period = st->stereo.Period();
   obs.pts_ns = pts;
@@ -275,7 +274,7 @@ static GstFlowReturn EmitPair(GstArucoStereo *self, GstBuffer *buf[2], const Gst
   GST_BUFFER_OFFSET(out) = obs.sequence;
   GST_BUFFER_OFFSET_END(out) = obs.sequence + 1;
 
-  if (buf[0] && buf[1])
+  if (pair.both())
     st->pairs++;
   else
     st->singles++;
@@ -313,7 +312,7 @@ static GstFlowReturn Aggregate(GstAggregator *agg, gboolean timeout) {
     case SgStereoStep::kPair:
       break;
   }
-  GstFlowReturn ret = EmitPair(self, pair.buf, pair.t);
+  GstFlowReturn ret = EmitPair(self, pair);
   st->stereo.Consume(&pair);
   return ret;
 }

@@ -11,6 +11,13 @@ static GstStaticPadTemplate sink_left_template =
 static GstStaticPadTemplate sink_right_template =
     GST_STATIC_PAD_TEMPLATE("sink_right", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS(VIEW_CAPS));
 
+// The frame period the caps' framerate gives; GST_CLOCK_TIME_NONE without one.
+static GstClockTime CapsPeriod(const GstVideoInfo &info) {
+  if (GST_VIDEO_INFO_FPS_N(&info) <= 0) return GST_CLOCK_TIME_NONE;
+  return gst_util_uint64_scale_int(GST_SECOND, GST_VIDEO_INFO_FPS_D(&info),
+                                   GST_VIDEO_INFO_FPS_N(&info));
+}
+
 void sg_aggregator_advance_position(GstAggregator *agg, GstClockTime to) {
   GstAggregatorPad *srcpad = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg));
   GST_OBJECT_LOCK(agg);
@@ -131,18 +138,15 @@ bool SgStereoInput::RefuseCapsEvent(GstAggregator *agg, GstAggregatorPad *pad, G
   GST_OBJECT_UNLOCK(agg);
   GST_INFO_OBJECT(agg, "%s: %dx%d GRAY8", ViewName(v), GST_VIDEO_INFO_WIDTH(&info),
                   GST_VIDEO_INFO_HEIGHT(&info));
-  if (GST_VIDEO_INFO_FPS_N(&info) > 0) {
-    const GstClockTime period = gst_util_uint64_scale_int(GST_SECOND, GST_VIDEO_INFO_FPS_D(&info),
-                                                          GST_VIDEO_INFO_FPS_N(&info));
-    if (2 * tol >= period && !warned_tolerance_) {
-      // Then a frame could pair with its partner's neighbour.
-      warned_tolerance_ = true;
-      GST_ELEMENT_WARNING(agg, STREAM, FORMAT,
-                          ("tolerance %" GST_TIME_FORMAT " is not below half the frame period "
-                           "%" GST_TIME_FORMAT ": frames of different exposures may pair",
-                           GST_TIME_ARGS(tol), GST_TIME_ARGS(period)),
-                          ("set tolerance below %" G_GUINT64_FORMAT " ns", period / 2));
-    }
+  const GstClockTime period = CapsPeriod(info);
+  if (GST_CLOCK_TIME_IS_VALID(period) && 2 * tol >= period && !warned_tolerance_) {
+    // Then a frame could pair with its partner's neighbour.
+    warned_tolerance_ = true;
+    GST_ELEMENT_WARNING(agg, STREAM, FORMAT,
+                        ("tolerance %" GST_TIME_FORMAT " is not below half the frame period "
+                         "%" GST_TIME_FORMAT ": frames of different exposures may pair",
+                         GST_TIME_ARGS(tol), GST_TIME_ARGS(period)),
+                        ("set tolerance below %" G_GUINT64_FORMAT " ns", period / 2));
   }
   return false;
 }
@@ -170,10 +174,10 @@ bool SgStereoInput::AnswerAcceptCaps(GstAggregator *agg, GstAggregatorPad *pad, 
 }
 
 GstClockTime SgStereoInput::Period() const {
-  for (int v = 0; v < 2; ++v)
-    if (have_info_[v] && GST_VIDEO_INFO_FPS_N(&info_[v]) > 0)
-      return gst_util_uint64_scale_int(GST_SECOND, GST_VIDEO_INFO_FPS_D(&info_[v]),
-                                       GST_VIDEO_INFO_FPS_N(&info_[v]));
+  for (int v = 0; v < 2; ++v) {
+    const GstClockTime caps_period = have_info_[v] ? CapsPeriod(info_[v]) : GST_CLOCK_TIME_NONE;
+    if (GST_CLOCK_TIME_IS_VALID(caps_period)) return caps_period;
+  }
   if (GST_CLOCK_TIME_IS_VALID(observed_period_)) return observed_period_;
   return MAX(pairer_.tolerance(), GST_MSECOND);
 }

@@ -46,7 +46,6 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-#include <optional>
 #include <string>
 
 #include "core/wire.h"
@@ -56,7 +55,6 @@
 #include "sgstereoinput.h"
 #include "vision/marker_detector.h"
 #include "vision/preview.h"
-#include "vision/stereo_pairing.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_stereo_preview_debug);
 #define GST_CAT_DEFAULT gst_stereo_preview_debug
