@@ -5,9 +5,7 @@
 #include <glib-unix.h>
 #include <gst/gst.h>
 
-#include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>

@@ -40,12 +40,17 @@ void StatusBoard::TakeMessage(const std::string& element, const GstStructure* s)
   slot = gst_structure_copy(s);
 }
 
+const GstStructure* StatusBoard::Latest(const char* prefix) const {
+  const GstStructure* s = nullptr;
+  for (const auto& kv : last_msg_)
+    if (g_str_has_prefix(gst_structure_get_name(kv.second), prefix)) s = kv.second;
+  return s;
+}
+
 // The detector's figures from its latest arucostereo-stats message (if any).
 std::string StatusBoard::DetectorPart(std::map<std::string, std::string>* stats) {
   std::lock_guard<std::mutex> lock(mutex_);
-  const GstStructure* s = nullptr;
-  for (auto& kv : last_msg_)
-    if (g_str_has_prefix(gst_structure_get_name(kv.second), "arucostereo")) s = kv.second;
+  const GstStructure* s = Latest("arucostereo");
   if (!s) return "";
   std::string out;
   char buf[96];
@@ -80,11 +85,7 @@ std::string StatusBoard::DetectorPart(std::map<std::string, std::string>* stats)
 // The robot part, from rsisink's latest element message.
 std::string StatusBoard::RobotPart(std::map<std::string, std::string>* stats) {
   std::lock_guard<std::mutex> lock(mutex_);
-  const GstStructure* s = nullptr;
-  for (auto& kv : last_msg_) {
-    const gchar* n = gst_structure_get_name(kv.second);
-    if (g_str_has_prefix(n, "rsisink")) s = kv.second;
-  }
+  const GstStructure* s = Latest("rsisink");
   if (!s) return "";
   std::string out = "robot";
   if (const gchar* st = gst_structure_get_string(s, "state")) {
@@ -115,10 +116,9 @@ std::string StatusBoard::Line(double elapsed_s, double dt, const RecordingStatus
                               std::map<std::string, std::string>* stats) {
   std::string line;
   char buf[160];
-  const double whole = elapsed_s;
-  auto rate = [dt, whole](Counter& c) {
+  auto rate = [dt, elapsed_s](Counter& c) {
     const uint64_t n = c.n.load();
-    const double v = dt < 0 ? (whole > 0 ? n / whole : 0) : dt > 0 ? (n - c.last) / dt : 0;
+    const double v = dt < 0 ? (elapsed_s > 0 ? n / elapsed_s : 0) : dt > 0 ? (n - c.last) / dt : 0;
     c.last = n;
     return v;
   };

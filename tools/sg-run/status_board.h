@@ -68,6 +68,8 @@ class StatusBoard {
  private:
   std::string DetectorPart(std::map<std::string, std::string>* stats);
   std::string RobotPart(std::map<std::string, std::string>* stats);
+  // The message of the last element (by name) whose message name starts with PREFIX (mutex_ held).
+  const GstStructure* Latest(const char* prefix) const;
 
   std::mutex mutex_;
   std::map<std::string, GstStructure*> last_msg_;  // latest element message per element
