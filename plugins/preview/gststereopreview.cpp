@@ -6,7 +6,8 @@
  * scaled to `width`, with the marker outlines and ids of the x-aruco-stereo observations, the
  * search region arucostereo looks in next, the pose axes (with `calibration`) and a status band
  * (the pair's running time, the pose numbers and the application's `status` text). Output:
- * video/x-raw,format=BGRx, one frame per stereo pair, PTS = the pair's running time.
+ * video/x-raw,format=BGRx, one frame per stereo pair (or at most one per `interval` of running
+ * time, at a variable frame rate), PTS = the pair's running time.
  *
  * sink_left / sink_right are always pads; sink_obs (application/x-aruco-stereo) and sink_pose
  * (application/x-marker-pose or application/x-pose-state) are request pads: leave them out and
@@ -30,9 +31,10 @@
  *   to. ! queue leaky=downstream ! pv.sink_obs
  * ]| the live preview of the virtual cell (see pipelines/preview.pipeline).
  * |[
- * ... stereopreview name=pv ! videorate ! video/x-raw,framerate=1/1 ! videoconvert ! \
+ * ... stereopreview name=pv interval=1000000000 ! videoconvert ! \
  *   pngenc snapshot=false ! multifilesink location=preview-%05d.png
- * ]| one PNG snapshot a second.
+ * ]| one PNG snapshot a second; `interval` thins the frames before they are rendered, so a
+ * slow snapshot costs one render a second, not fifty (sg-run --preview builds this branch).
  */
 #ifdef HAVE_CONFIG_H
 #include "config.h"
@@ -71,6 +73,7 @@ enum Side { kObs = 0, kPose = 1 };
 struct State {
   // Properties (GST_OBJECT_LOCK).
   int width = kDefaultWidth;
+  guint64 interval = 0;  // ns of running time between rendered frames; 0 = every pair
   std::string status;
   double roi_margin = kDefaultRoiMargin;
   // The two camera pads, pairing, caps checks, calibration (tolerance and calibration_path are
@@ -88,6 +91,7 @@ struct State {
   bool have_out = false;
   sg::PreviewInput input;  // reused: keeps the frame copies' storage
   guint64 frames = 0;
+  GstClockTime last_out = GST_CLOCK_TIME_NONE;  // running time of the last frame rendered
 };
 
 }  // namespace
@@ -105,6 +109,7 @@ enum {
   PROP_CALIBRATION,
   PROP_TOLERANCE,
   PROP_ROI_MARGIN,
+  PROP_INTERVAL,
   PROP_FRAMES,
   PROP_BAD_BUFFERS,
 };
@@ -195,11 +200,14 @@ static bool EnsureOutputCaps(GstStereoPreview *self, int vw, int vh) {
   State *st = self->state;
   GST_OBJECT_LOCK(self);
   const int width = st->width;
+  const bool thinned = st->interval > 0;
   GST_OBJECT_UNLOCK(self);
   int ow, oh;
   sg::PreviewSize(vw, vh, width, &ow, &oh);
   const GstVideoInfo *ref = st->stereo.info(st->stereo.SizedView());
-  const int fps_n = GST_VIDEO_INFO_FPS_N(ref), fps_d = GST_VIDEO_INFO_FPS_D(ref);
+  // Frames thinned by `interval` come at no fixed rate: variable frame rate (0/1).
+  const int fps_n = thinned ? 0 : GST_VIDEO_INFO_FPS_N(ref),
+            fps_d = thinned ? 1 : GST_VIDEO_INFO_FPS_D(ref);
   if (st->have_out && GST_VIDEO_INFO_WIDTH(&st->out_info) == ow &&
       GST_VIDEO_INFO_HEIGHT(&st->out_info) == oh && GST_VIDEO_INFO_FPS_N(&st->out_info) == fps_n &&
       GST_VIDEO_INFO_FPS_D(&st->out_info) == fps_d)
@@ -294,6 +302,7 @@ static GstFlowReturn EmitFrame(GstStereoPreview *self, GstBuffer *buf[2], GstClo
   GST_BUFFER_PTS(out) = t;
   GST_BUFFER_DURATION(out) = period;
   GST_BUFFER_OFFSET(out) = st->frames++;
+  st->last_out = t;
   sg_aggregator_advance_position(GST_AGGREGATOR(self), t + period);
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(t));
   return gst_aggregator_finish_buffer(GST_AGGREGATOR(self), out);
@@ -318,7 +327,17 @@ static GstFlowReturn Aggregate(GstAggregator *agg, gboolean timeout) {
     SgStereoInput::Release(&pair);
     return GST_FLOW_OK;
   }
-  GstFlowReturn ret = EmitFrame(self, pair.buf, t);
+  GST_OBJECT_LOCK(self);
+  const guint64 interval = st->interval;
+  GST_OBJECT_UNLOCK(self);
+  GstFlowReturn ret = GST_FLOW_OK;
+  if (interval && GST_CLOCK_TIME_IS_VALID(st->last_out) && t >= st->last_out &&
+      t - st->last_out < interval) {
+    // Thinned out: consumed without rendering (rendering is the cost at 50 fps).
+    sg_aggregator_advance_position(agg, t + st->stereo.Period());
+  } else {
+    ret = EmitFrame(self, pair.buf, t);
+  }
   st->stereo.Consume(&pair);
   return ret;
 }
@@ -382,6 +401,7 @@ static gboolean Start(GstAggregator *agg) {
   st->have_obs = st->have_pose = st->have_out = false;
   st->pose_status = sg::PoseStatus::kInvalid;
   st->frames = 0;
+  st->last_out = GST_CLOCK_TIME_NONE;
   GST_OBJECT_LOCK(self);
   st->bad_buffers = 0;
   GST_OBJECT_UNLOCK(self);
@@ -452,6 +472,9 @@ static void gst_stereo_preview_set_property(GObject *object, guint prop_id, cons
     case PROP_ROI_MARGIN:
       st->roi_margin = g_value_get_double(value);
       break;
+    case PROP_INTERVAL:
+      st->interval = g_value_get_uint64(value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, prop_id, pspec);
       break;
@@ -479,6 +502,9 @@ static void gst_stereo_preview_get_property(GObject *object, guint prop_id, GVal
       break;
     case PROP_ROI_MARGIN:
       g_value_set_double(value, st->roi_margin);
+      break;
+    case PROP_INTERVAL:
+      g_value_set_uint64(value, st->interval);
       break;
     case PROP_FRAMES:
       g_value_set_uint64(value, st->frames);
@@ -543,6 +569,13 @@ static void gst_stereo_preview_class_init(GstStereoPreviewClass *klass) {
                           "Margin (px) around the markers of the search region drawn; set it to "
                           "arucostereo's roi-margin",
                           0, 10000, kDefaultRoiMargin, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_INTERVAL,
+      g_param_spec_uint64("interval", "Interval",
+                          "Shortest running-time spacing (ns) of two preview frames: the pairs "
+                          "in between are consumed without rendering (e.g. 1000000000 for one "
+                          "snapshot a second); 0: every pair",
+                          0, G_MAXUINT64, 0, rw));
   g_object_class_install_property(
       gobject_class, PROP_FRAMES,
       g_param_spec_uint64("frames", "Frames", "Preview frames produced", 0, G_MAXUINT64, 0,

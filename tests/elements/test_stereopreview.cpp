@@ -66,11 +66,13 @@ struct Pipe {
 };
 
 // appsrcs into stereopreview (obs / pose only if asked) into an appsink.
-Pipe MakePipe(bool obs, bool pose, const char *view_caps = "video/x-raw,format=GRAY8") {
+Pipe MakePipe(bool obs, bool pose, const char *view_caps = "video/x-raw,format=GRAY8",
+              const std::string &props = "") {
   const std::string vcaps = std::string(view_caps) + ",width=" + std::to_string(kW) +
                             ",height=" + std::to_string(kH) + ",framerate=50/1";
-  std::string desc = "stereopreview name=pv width=" + std::to_string(kOut) +
-                     " status=hello ! appsink name=out sync=false "
+  std::string desc = "stereopreview name=pv width=" + std::to_string(kOut) + " status=hello " +
+                     props +
+                     " ! appsink name=out sync=false "
                      "appsrc name=l format=time caps=\"" +
                      vcaps +
                      "\" ! pv.sink_left "
@@ -315,6 +317,50 @@ GST_START_TEST(test_views_only) {
 }
 GST_END_TEST
 
+// `interval` thins the output before rendering: 10 pairs 20 ms apart at 50 ms give the pairs at 0,
+// 60, 120 and 180 ms (each the first at least 50 ms after the last one shown), at a variable
+// frame rate; the observations of the pairs skipped are still consumed (the last one drawn is
+// the newest, not a stale one).
+GST_START_TEST(test_interval_thins) {
+  Pipe p = MakePipe(true, false, "video/x-raw,format=GRAY8", "interval=50000000");
+  for (int i = 0; i < 10; ++i) {
+    const GstClockTime t = i * 20 * GST_MSECOND;
+    ck_assert_int_eq(gst_app_src_push_buffer(p.src[0], Frame(40, t)), GST_FLOW_OK);
+    ck_assert_int_eq(gst_app_src_push_buffer(p.src[1], Frame(200, t)), GST_FLOW_OK);
+    sg::StereoObservation obs = Observation(t);
+    if (i != 9) obs.left.markers.clear();  // only the last pair (180 ms) has the marker
+    ck_assert_int_eq(gst_app_src_push_buffer(p.src[2], Payload(obs, t)), GST_FLOW_OK);
+  }
+  EndAll(&p);
+  std::vector<GstClockTime> shown;
+  for (int i = 0; i < 4; ++i) {
+    const Image img = Pull(&p);
+    shown.push_back(img.pts);
+    ck_assert_msg(Near(img, 125, 100, Green) == (img.pts == 180 * GST_MSECOND),
+                  "frame at %" GST_TIME_FORMAT ": marker drawn from the wrong observation",
+                  GST_TIME_ARGS(img.pts));
+  }
+  ck_assert(gst_app_sink_try_pull_sample(p.sink, 5 * GST_SECOND) == nullptr);
+  const std::vector<GstClockTime> want = {0, 60 * GST_MSECOND, 120 * GST_MSECOND,
+                                          180 * GST_MSECOND};
+  ck_assert_msg(shown == want, "frames at %" GST_TIME_FORMAT ", %" GST_TIME_FORMAT ", ...",
+                GST_TIME_ARGS(shown[0]), GST_TIME_ARGS(shown[1]));
+  GstElement *pv = gst_bin_get_by_name(GST_BIN(p.pipeline), "pv");
+  GstPad *src = gst_element_get_static_pad(pv, "src");
+  GstCaps *caps = gst_pad_get_current_caps(src);
+  gint n = -1, d = -1;
+  ck_assert(gst_structure_get_fraction(gst_caps_get_structure(caps, 0), "framerate", &n, &d));
+  ck_assert_int_eq(n, 0);
+  guint64 frames = 0;
+  g_object_get(pv, "frames", &frames, nullptr);
+  ck_assert_uint_eq(frames, 4);
+  gst_caps_unref(caps);
+  gst_object_unref(src);
+  gst_object_unref(pv);
+  Free(&p);
+}
+GST_END_TEST
+
 // A colour camera stream is refused when linking, naming the element and the caps.
 GST_START_TEST(test_bad_caps_error) {
   const std::string desc =
@@ -400,6 +446,7 @@ static Suite *stereopreview_suite(void) {
   tcase_add_test(tc, test_observation_matching);
   tcase_add_test(tc, test_pose_state_axes);
   tcase_add_test(tc, test_views_only);
+  tcase_add_test(tc, test_interval_thins);
   tcase_add_test(tc, test_bad_caps_error);
   tcase_add_test(tc, test_live_preview_pipeline);
   tcase_add_test(tc, test_live_missing_input);
