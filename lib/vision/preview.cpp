@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "geometry/calibration.h"
@@ -121,22 +120,6 @@ bool RenderPreview(const PreviewInput& in, int out_width, cv::Mat* out, std::str
               cv::LINE_AA);
   cv::putText(canvas, in.status.substr(0, 2 * vw / 7), cv::Point(8, vh + 37),
               cv::FONT_HERSHEY_SIMPLEX, 0.4, white, 1, cv::LINE_AA);
-  return true;
-}
-
-bool WritePreview(const PreviewInput& in, int out_width, const std::string& png,
-                  std::string* error) {
-  cv::Mat canvas;
-  if (!RenderPreview(in, out_width, &canvas, error)) return false;
-  try {
-    if (!cv::imwrite(png, canvas)) {
-      *error = "cannot write " + png;
-      return false;
-    }
-  } catch (const cv::Exception& e) {
-    *error = e.what();
-    return false;
-  }
   return true;
 }
 

@@ -1,6 +1,6 @@
 // The preview of what the tracker sees: both views side by side, scaled, marker outlines and ids,
 // the search region, the pose axes, a status text. Pure C++/OpenCV; used by the stereopreview
-// element (plugins/preview) and sg-run's --preview PNG snapshots.
+// element (plugins/preview), which sg-run's --preview PNG snapshots use too.
 #pragma once
 
 #include <cstdint>
@@ -31,7 +31,7 @@ struct PreviewInput {
   MarkerPose pose;
   const StereoCalibration* calib = nullptr;  // for the pose axes (optional)
   double roi_margin_px = 64;                 // arucostereo's roi-margin
-  std::string status;                        // sg-run's status line
+  std::string status;                        // the status band's text
 };
 
 // Size of the rendered canvas for views of view_width x view_height at out_width (both views):
@@ -41,9 +41,5 @@ void PreviewSize(int view_width, int view_height, int out_width, int* width, int
 // Renders into *bgr (CV_8UC3, PreviewSize). The view size is taken from the first view present;
 // false (and *error) when neither view has a frame or out_width < 2.
 bool RenderPreview(const PreviewInput& in, int out_width, cv::Mat* bgr, std::string* error);
-
-// Renders and writes the snapshot as PNG; false (and *error) when it cannot.
-bool WritePreview(const PreviewInput& in, int out_width, const std::string& png,
-                  std::string* error);
 
 }  // namespace sg

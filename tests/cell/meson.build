@@ -1,5 +1,4 @@
 # The virtual cell end to end (issue 5): fake GigE rig, sg-run, pipelines.
-gstapp_dep = dependency('gstreamer-app-1.0', version: gst_req)
 if aravis_dep.found()
   test_fake_rig = executable('test_fake_rig', 'test_fake_rig.cpp',
     include_directories: test_inc,
@@ -13,6 +12,9 @@ test('test_sg_run', test_sg_run, env: test_env, suite: 'cell', timeout: 120, dep
 exe = executable('test_sg_run_options', 'test_sg_run_options.cpp', include_directories: test_inc,
   dependencies: test_deps + [sg_run_file_dep])
 test('test_sg_run_options', exe, env: test_env, suite: 'cell', timeout: 60)
+exe = executable('test_sg_run_parts', 'test_sg_run_parts.cpp', include_directories: test_inc,
+  dependencies: test_deps + [sg_run_parts_dep, opencv_dep])
+test('test_sg_run_parts', exe, env: test_env, suite: 'cell', timeout: 180)
 exe = executable('test_sg_run_status', 'test_sg_run_status.cpp', include_directories: test_inc,
   dependencies: test_deps + [sg_run_status_dep])
 test('test_sg_run_status', exe, env: test_env, suite: 'cell', timeout: 60)

@@ -2,6 +2,7 @@
 // messages make of it, and the final figures (--stats).
 #include <map>
 #include <string>
+#include <vector>
 
 #include "sgtest.h"
 #include "status_board.h"
@@ -103,12 +104,49 @@ GST_START_TEST(test_element_messages) {
 }
 GST_END_TEST;
 
+// The camera watchdog: a camera still for over a second while the other runs is named once; it is
+// named again when it delivers anew; nothing is said while both are still, or once the run ends.
+GST_START_TEST(test_camera_watchdog) {
+  sg::StatusBoard b;
+  for (const char *label : {"left", "right"}) {
+    b.cams.push_back(std::make_unique<sg::Counter>());
+    b.cams.back()->label = label;
+  }
+  gint64 t = 1000000;
+  ck_assert(b.WatchCameras(t, false).empty());  // first look: both start now
+  auto tick = [&](int left, int right, bool ending = false) {
+    b.cams[0]->n += left;
+    b.cams[1]->n += right;
+    t += 600000;
+    return b.WatchCameras(t, ending);
+  };
+  ck_assert(tick(30, 30).empty());
+  ck_assert(tick(30, 0).empty());               // right still for 0.6 s
+  std::vector<std::string> said = tick(30, 0);  // 1.2 s
+  ck_assert_uint_eq(said.size(), 1);
+  Has(said[0], "camera right: no frames for 1.2 s");
+  ck_assert(tick(30, 0).empty());  // said once
+  said = tick(30, 5);
+  ck_assert_uint_eq(said.size(), 1);
+  Has(said[0], "camera right delivers frames again");
+  ck_assert(tick(0, 0).empty() && tick(0, 0).empty());  // both still: no camera to blame
+  // Left resumes: right has been still since its last frames, 1.8 s ago.
+  said = tick(30, 0);
+  ck_assert_uint_eq(said.size(), 1);
+  Has(said[0], "camera right: no frames for 1.8 s");
+  // Left stops at the end of the run: EOS is on its way, nothing to say.
+  ck_assert_uint_eq(tick(30, 30).size(), 1);  // right again
+  ck_assert(tick(0, 30, true).empty() && tick(0, 30, true).empty());
+}
+GST_END_TEST
+
 static Suite *sg_run_status_suite(void) {
   Suite *s = suite_create("sg_run_status");
   TCase *tc = tcase_create("status");
   tcase_add_test(tc, test_counters_and_rates);
   tcase_add_test(tc, test_recording_part);
   tcase_add_test(tc, test_element_messages);
+  tcase_add_test(tc, test_camera_watchdog);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -19,5 +19,15 @@ sg_run_status_lib = static_library('sg-run-status', 'status_board.cpp',
 sg_run_status_dep = declare_dependency(link_with: sg_run_status_lib,
   include_directories: include_directories('.'), dependencies: [gst_dep, core_dep])
 sg_run_deps += sg_run_status_dep
+# The GStreamer parts: probes, detachable branches (recording, preview), the --preview
+# snapshots and the in-process rig.
+sg_run_parts_src = ['gst_walk.cpp', 'probes.cpp', 'branch.cpp', 'preview_branch.cpp']
+if aravis_dep.found()
+  sg_run_parts_src += 'in_process_rig.cpp'
+endif
+sg_run_parts_lib = static_library('sg-run-parts', sg_run_parts_src, cpp_args: sg_run_args,
+  dependencies: sg_run_deps + [gstapp_dep])
+sg_run_parts_dep = declare_dependency(link_with: sg_run_parts_lib,
+  include_directories: include_directories('.'), dependencies: sg_run_deps + [gstapp_dep])
 sg_run = executable('sg-run', 'sg-run.cpp', cpp_args: sg_run_args,
-  dependencies: sg_run_deps, install: true)
+  dependencies: sg_run_parts_dep, install: true)

@@ -1,432 +1,59 @@
 // sg-run: runs a pipelines/*.pipeline file (a gst-launch description with ${NAME} variables) the
 // way a cell needs it: Ctrl-C ends with EOS (recordings finalised, CSVs flushed), one status line
 // a second, a clear message and a non-zero exit on any element error, and a recording branch that
-// may fail (disk full) without stopping tracking or the robot answers.
+// may fail (disk full) without stopping tracking or the robot answers. The parts are in this
+// folder (pipeline_file, run_options, status_board, probes, branch, preview_branch,
+// in_process_rig); this file is the main loop that ties them to the bus.
 #include <glib-unix.h>
 #include <gst/gst.h>
 
-#include <atomic>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <ctime>
 #include <map>
-#include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
-#include <gst/video/video.h>
-
-#include "core/latency_log.h"
-#include "core/wire.h"
-#include "geometry/calibration.h"
+#include "branch.h"
+#include "gst_walk.h"
 #include "pipeline_file.h"
-#include "render/frame_stamp.h"
+#include "preview_branch.h"
+#include "probes.h"
 #include "run_options.h"
-#include "sgposequery.h"
 #include "status_board.h"
-#include "vision/preview.h"
 #ifdef SG_HAVE_ARAVIS
-#include <arv.h>
-
-#include "render/rig_scene.h"
+#include "in_process_rig.h"
 #endif
 
 namespace {
 
-// --latency: timing events, kept in memory (a few rows per pair) and written at the end.
-struct LatencyLog {
-  std::mutex m;
-  std::vector<std::string> rows;
-  std::atomic<int64_t> newest_state_pts{-1};  // the pair the next pose-at answer is based on
-  int64_t answered_pts = -1;                  // rsisink's thread only
-  void Add(std::string row) {                 // a lib/core/latency_log.h row
-    std::lock_guard<std::mutex> lock(m);
-    rows.push_back(std::move(row));
-  }
-};
-
-int64_t RealtimeNs() {
-  timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
-struct LatencyFrameProbe {
-  LatencyLog* log;
-  int cam;
-};
-
-// Frames carrying the fake rig's stamp (row 0 starts the buffer: no stride needed).
-GstPadProbeReturn LatencyFrame(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  const int64_t now = RealtimeNs();
-  auto* p = static_cast<LatencyFrameProbe*>(data);
-  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
-  uint8_t row[sg::kFrameStampPixels];
-  sg::FrameStamp st;
-  if (buf && GST_BUFFER_PTS_IS_VALID(buf) &&
-      gst_buffer_extract(buf, 0, row, sizeof row) == sizeof row &&
-      sg::ReadFrameStamp(row, sizeof row, &st))
-    p->log->Add(sg::LatencyFrameRow(p->cam, GST_BUFFER_PTS(buf), st.exposure_ns, now));
-  return GST_PAD_PROBE_OK;
-}
-
-GstPadProbeReturn LatencyState(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* log = static_cast<LatencyLog*>(data);
-  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
-  if (!buf || !GST_BUFFER_PTS_IS_VALID(buf)) return GST_PAD_PROBE_OK;
-  const int64_t pts = GST_BUFFER_PTS(buf);
-  log->Add(sg::LatencyStateRow(pts, RealtimeNs()));
-  log->newest_state_pts = pts;
-  return GST_PAD_PROBE_OK;
-}
-
-// After posefilter answered a pose-at query (rsisink sends its answer right after).
-GstPadProbeReturn LatencyAnswer(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* log = static_cast<LatencyLog*>(data);
-  GstQuery* q = GST_PAD_PROBE_INFO_QUERY(info);
-  GstClockTime rt;
-  if (!q || !sg_pose_at_query_parse_request(q, &rt)) return GST_PAD_PROBE_OK;
-  const int64_t pts = log->newest_state_pts;
-  if (pts >= 0 && pts != log->answered_pts) {
-    log->answered_pts = pts;
-    log->Add(sg::LatencyAnswerRow(pts, RealtimeNs()));
-  }
-  return GST_PAD_PROBE_OK;
-}
-
 struct Run {
   sg::RunOptions opt;
-  LatencyLog latency;
   GstElement* pipeline = nullptr;
   GMainLoop* loop = nullptr;
   int exit_code = 0;
   bool eos_sent = false;
   bool finished = false;
+  bool playing = false;
   gint64 start_us = 0, last_status_us = 0;
   guint eos_timer = 0;
 
   sg::StatusBoard board;  // the counters, the elements' latest messages, the status line
-  std::vector<GstElement*> rec_queues;
-
-  bool playing = false;
-  // Preview capture: the streaming threads fill `preview` only while `want_preview` is set.
-  std::mutex preview_mutex;
-  std::atomic<bool> want_preview{false};
-  sg::PreviewInput preview;
-  bool got_view[2] = {false, false}, got_obs = false, got_pose = false;
-  bool have_detector = false;
-  gint64 last_preview_us = 0;
-  std::unique_ptr<sg::StereoCalibration> calib;
-  std::string last_status;
+  sg::LatencyRecorder latency;
+  sg::DetachableBranch recording{"rec"};
+  sg::DetachableBranch preview{sg::kPreviewPrefix};
+  sg::PreviewBranch snapshots;
   std::vector<std::string> failed_cameras;  // camera sources that failed during the run
-  std::atomic<bool> rec_failed{false};
-  std::string rec_error;
-  bool rec_removed = false;
 #ifdef SG_HAVE_ARAVIS
-  std::unique_ptr<sg::RigScene> scene;
-  struct RigCam {
-    sg::RigScene* scene;
-    int index;
-  } rig_cams[2];
+  sg::InProcessRig rig;
 #endif
 };
-
-bool IsRecordingElement(GstObject* o) {
-  for (; o; o = GST_OBJECT_PARENT(o)) {
-    if (GST_IS_PIPELINE(o)) return false;
-    const gchar* name = GST_OBJECT_NAME(o);
-    if (name && g_str_has_prefix(name, "rec")) return true;
-  }
-  return false;
-}
-
-std::string FactoryName(GstElement* e) {
-  GstElementFactory* f = gst_element_get_factory(e);
-  return f ? GST_OBJECT_NAME(f) : "";
-}
-
-GstPadProbeReturn CountProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* c = static_cast<sg::Counter*>(data);
-  if (GST_PAD_PROBE_INFO_TYPE(info) & GST_PAD_PROBE_TYPE_BUFFER_LIST)
-    c->n += gst_buffer_list_length(GST_PAD_PROBE_INFO_BUFFER_LIST(info));
-  else
-    c->n++;
-  return GST_PAD_PROBE_OK;
-}
-
-struct PoseProbe {
-  sg::Counter* all;
-  sg::Counter* valid;
-  sg::Counter* reason;  // why invalid: one counter per MarkerPoseFlags bit
-};
-
-// Names of the MarkerPoseFlags bits, for the status line.
-GstPadProbeReturn PoseCountProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* p = static_cast<PoseProbe*>(data);
-  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
-  GstMapInfo map;
-  if (buf && gst_buffer_map(buf, &map, GST_MAP_READ)) {
-    sg::MarkerPose pose;
-    std::string err;
-    p->all->n++;
-    if (sg::Decode(map.data, map.size, &pose, &err)) {
-      if (pose.valid) p->valid->n++;
-      for (int b = 0; b < sg::kMarkerPoseFlagCount; ++b)
-        if (!pose.valid && (pose.flags & (1u << b))) p->reason[b].n++;
-    }
-    gst_buffer_unmap(buf, &map);
-  }
-  return GST_PAD_PROBE_OK;
-}
-
-struct ViewProbe {
-  Run* run;
-  int view;
-};
-
-GstPadProbeReturn PreviewViewProbe(GstPad* pad, GstPadProbeInfo* info, gpointer data);
-GstPadProbeReturn PreviewObsProbe(GstPad*, GstPadProbeInfo* info, gpointer data);
-GstPadProbeReturn PreviewPoseProbe(GstPad*, GstPadProbeInfo* info, gpointer data);
-
-void AddCount(GstPad* pad, sg::Counter* c) {
-  gst_pad_add_probe(
-      pad, static_cast<GstPadProbeType>(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_BUFFER_LIST),
-      CountProbe, c, nullptr);
-}
-
-GstElement* FindByFactory(GstBin* bin, const char* factory) {
-  GstElement* found = nullptr;
-  GstIterator* it = gst_bin_iterate_recurse(bin);
-  GValue v = G_VALUE_INIT;
-  while (!found && gst_iterator_next(it, &v) == GST_ITERATOR_OK) {
-    auto* e = GST_ELEMENT(g_value_get_object(&v));
-    if (FactoryName(e) == factory) found = GST_ELEMENT(gst_object_ref(e));
-    g_value_unset(&v);
-  }
-  gst_iterator_free(it);
-  return found;
-}
-
-std::vector<GstElement*> AllElements(GstBin* bin) {
-  std::vector<GstElement*> out;
-  GstIterator* it = gst_bin_iterate_recurse(bin);
-  GValue v = G_VALUE_INIT;
-  while (gst_iterator_next(it, &v) == GST_ITERATOR_OK) {
-    out.push_back(GST_ELEMENT(gst_object_ref(g_value_get_object(&v))));
-    g_value_unset(&v);
-  }
-  gst_iterator_free(it);
-  std::reverse(out.begin(), out.end());  // roughly the order of the description
-  return out;
-}
-
-GstPadProbeReturn PreviewViewProbe(GstPad* pad, GstPadProbeInfo* info, gpointer data) {
-  auto* vp = static_cast<ViewProbe*>(data);
-  Run* r = vp->run;
-  if (!r->want_preview) return GST_PAD_PROBE_OK;
-  std::lock_guard<std::mutex> lock(r->preview_mutex);
-  if (r->got_view[vp->view]) return GST_PAD_PROBE_OK;
-  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
-  GstCaps* caps = gst_pad_get_current_caps(pad);
-  GstVideoInfo vi;
-  if (caps && gst_video_info_from_caps(&vi, caps) &&
-      GST_VIDEO_INFO_FORMAT(&vi) == GST_VIDEO_FORMAT_GRAY8) {
-    GstVideoFrame frame;
-    if (gst_video_frame_map(&frame, &vi, buf, GST_MAP_READ)) {
-      sg::PreviewFrame& f = r->preview.view[vp->view];
-      f.width = GST_VIDEO_INFO_WIDTH(&vi);
-      f.height = GST_VIDEO_INFO_HEIGHT(&vi);
-      f.pts_ns = GST_BUFFER_PTS(buf);
-      f.pixels.resize(size_t(f.width) * f.height);
-      const int stride = GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0);
-      const auto* src = static_cast<const uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&frame, 0));
-      for (int y = 0; y < f.height; ++y)
-        std::memcpy(&f.pixels[size_t(y) * f.width], src + size_t(y) * stride, f.width);
-      gst_video_frame_unmap(&frame);
-      r->got_view[vp->view] = true;
-    }
-  }
-  if (caps) gst_caps_unref(caps);
-  return GST_PAD_PROBE_OK;
-}
-
-// Decodes the buffer into *out once `ready` and not yet `*got` (while a snapshot is wanted).
-template <typename T, typename Ready>
-void PreviewTake(Run* r, GstPadProbeInfo* info, Ready ready, bool* got, bool* have, T* out) {
-  if (!r->want_preview) return;
-  std::lock_guard<std::mutex> lock(r->preview_mutex);
-  if (*got || !ready()) return;
-  GstMapInfo map;
-  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
-  if (gst_buffer_map(buf, &map, GST_MAP_READ)) {
-    std::string err;
-    *have = *got = sg::Decode(map.data, map.size, out, &err);
-    gst_buffer_unmap(buf, &map);
-  }
-}
-
-// The first pair made after both frames were taken (it contains them, or their successors).
-GstPadProbeReturn PreviewObsProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* r = static_cast<Run*>(data);
-  PreviewTake(
-      r, info, [r] { return r->got_view[0] && r->got_view[1]; }, &r->got_obs, &r->preview.have_obs,
-      &r->preview.obs);
-  return GST_PAD_PROBE_OK;
-}
-
-// The pose of that pair.
-GstPadProbeReturn PreviewPoseProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* r = static_cast<Run*>(data);
-  PreviewTake(
-      r, info, [r] { return r->got_obs; }, &r->got_pose, &r->preview.have_pose, &r->preview.pose);
-  return GST_PAD_PROBE_OK;
-}
-
-// Main loop: writes the snapshot once its parts are in, then asks for the next.
-void MaybePreview(Run* r, gint64 now) {
-  if (r->opt.preview_path.empty() || !r->have_detector) return;
-  if (!r->want_preview) {
-    if (now - r->last_preview_us >= gint64(r->opt.preview_interval_s * 1e6)) {
-      std::lock_guard<std::mutex> lock(r->preview_mutex);
-      r->got_view[0] = r->got_view[1] = r->got_obs = r->got_pose = false;
-      r->preview.have_obs = r->preview.have_pose = false;
-      r->want_preview = true;
-    }
-    return;
-  }
-  std::lock_guard<std::mutex> lock(r->preview_mutex);
-  const bool complete =
-      r->got_view[0] && r->got_view[1] && r->got_obs && (r->got_pose || !r->board.have_poses);
-  if (!complete) return;
-  r->want_preview = false;
-  r->last_preview_us = now;
-  r->preview.status = r->last_status;
-  std::string err;
-  if (!sg::WritePreview(r->preview, r->opt.preview_width, r->opt.preview_path, &err))
-    std::fprintf(stderr, "sg-run: preview: %s\n", err.c_str());
-}
-
-void InstallProbes(Run* r) {
-  GstBin* bin = GST_BIN(r->pipeline);
-  if (GstElement* as = FindByFactory(bin, "arucostereo")) {
-    r->have_detector = true;
-    static ViewProbe vp[2];
-    int v = 0;
-    for (const char* pad : {"sink_left", "sink_right"}) {
-      if (GstPad* p = gst_element_get_static_pad(as, pad)) {
-        r->board.cams.push_back(std::make_unique<sg::Counter>());
-        r->board.cams.back()->label = pad + 5;
-        AddCount(p, r->board.cams.back().get());
-        if (!r->opt.latency_path.empty()) {
-          static LatencyFrameProbe lp[2];
-          lp[v] = {&r->latency, v};
-          gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, LatencyFrame, &lp[v], nullptr);
-        }
-        if (!r->opt.preview_path.empty()) {
-          vp[v] = {r, v};
-          gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PreviewViewProbe, &vp[v], nullptr);
-        }
-        gst_object_unref(p);
-      }
-      ++v;
-    }
-    if (GstPad* p = gst_element_get_static_pad(as, "src")) {
-      AddCount(p, &r->board.pairs);
-      r->board.have_pairs = true;
-      if (!r->opt.preview_path.empty())
-        gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PreviewObsProbe, r, nullptr);
-      gst_object_unref(p);
-    }
-    if (g_object_class_find_property(G_OBJECT_GET_CLASS(as), "roi-margin"))
-      g_object_get(as, "roi-margin", &r->preview.roi_margin_px, nullptr);
-    gst_object_unref(as);
-  }
-  std::vector<GstElement*> all = AllElements(bin);
-  if (r->board.cams.empty()) {  // no tracker: count what each source makes
-    for (GstElement* e : all) {
-      if (GST_IS_BIN(e) || e->numsinkpads > 0 || e->numsrcpads == 0 ||
-          !(GST_OBJECT_FLAG_IS_SET(e, GST_ELEMENT_FLAG_SOURCE)))
-        continue;
-      if (GstPad* p = gst_element_get_static_pad(e, "src")) {
-        r->board.cams.push_back(std::make_unique<sg::Counter>());
-        r->board.cams.back()->label = GST_OBJECT_NAME(e);
-        AddCount(p, r->board.cams.back().get());
-        gst_object_unref(p);
-      }
-    }
-  }
-  if (GstElement* st = FindByFactory(bin, "stereotriangulate")) {
-    if (GstPad* p = gst_element_get_static_pad(st, "src")) {
-      static PoseProbe probe;
-      probe = {&r->board.poses_in, &r->board.poses_valid, r->board.invalid_reason};
-      gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PoseCountProbe, &probe, nullptr);
-      if (!r->opt.preview_path.empty()) {
-        gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, PreviewPoseProbe, r, nullptr);
-        gchar* path = nullptr;
-        g_object_get(st, "calibration", &path, nullptr);
-        if (path && *path) {
-          try {
-            r->calib = std::make_unique<sg::StereoCalibration>(sg::LoadStereoCalibration(path));
-            r->preview.calib = r->calib.get();
-          } catch (const std::exception& e) {
-            std::fprintf(stderr, "sg-run: preview without pose axes: %s\n", e.what());
-          }
-        }
-        g_free(path);
-      }
-      r->board.have_poses = true;
-      gst_object_unref(p);
-    }
-    gst_object_unref(st);
-  }
-  if (GstElement* pf = FindByFactory(bin, "posefilter")) {
-    if (GstPad* p = gst_element_get_static_pad(pf, "src")) {
-      AddCount(p, &r->board.states);
-      r->board.have_states = true;
-      if (!r->opt.latency_path.empty()) {
-        gst_pad_add_probe(p, GST_PAD_PROBE_TYPE_BUFFER, LatencyState, &r->latency, nullptr);
-        gst_pad_add_probe(p,
-                          static_cast<GstPadProbeType>(GST_PAD_PROBE_TYPE_QUERY_UPSTREAM |
-                                                       GST_PAD_PROBE_TYPE_PULL),
-                          LatencyAnswer, &r->latency, nullptr);
-      }
-      gst_object_unref(p);
-    }
-    gst_object_unref(pf);
-  }
-  for (GstElement* e : all) {
-    if (FactoryName(e) == "queue" && IsRecordingElement(GST_OBJECT(e))) {
-      GstPad* sink = gst_element_get_static_pad(e, "sink");
-      GstPad* src = gst_element_get_static_pad(e, "src");
-      AddCount(sink, &r->board.rec_in);
-      AddCount(src, &r->board.rec_out);
-      gst_object_unref(sink);
-      gst_object_unref(src);
-      r->rec_queues.push_back(GST_ELEMENT(gst_object_ref(e)));
-    }
-    gst_object_unref(e);
-  }
-}
 
 double Elapsed(Run* r) { return (g_get_monotonic_time() - r->start_us) / 1e6; }
 
 // The status line (StatusBoard) with the recording queues' current level.
 std::string StatusLine(Run* r, double dt, std::map<std::string, std::string>* stats) {
-  sg::RecordingStatus rec;
-  rec.present = !r->rec_queues.empty();
-  rec.failed = r->rec_failed;
-  if (!rec.failed)
-    for (GstElement* q : r->rec_queues) {
-      guint level = 0;
-      g_object_get(q, "current-level-buffers", &level, nullptr);
-      rec.queued += level;
-    }
-  return r->board.Line(Elapsed(r), dt, rec, stats);
+  return r->board.Line(Elapsed(r), dt, r->recording.Status(), stats);
 }
 
-// Reads a field of any numeric type as a double.
 void Quit(Run* r, int code) {
   if (r->finished) return;
   r->finished = true;
@@ -470,11 +97,10 @@ gboolean OnTick(gpointer data) {
   const double dt = (now - r->last_status_us) / 1e6;
   r->last_status_us = now;
   const std::string line = StatusLine(r, dt, nullptr);
-  r->last_status = line;
-  // A stereopreview in the pipeline shows the status line too.
-  if (GstElement* pv = FindByFactory(GST_BIN(r->pipeline), "stereopreview")) {
-    g_object_set(pv, "status", line.c_str(), nullptr);
-    gst_object_unref(pv);
+  // A stereopreview in the pipeline (the --preview branch too) shows the status line.
+  for (GstElement* e : sg::AllElements(GST_BIN(r->pipeline))) {
+    if (sg::FactoryName(e) == "stereopreview") g_object_set(e, "status", line.c_str(), nullptr);
+    gst_object_unref(e);
   }
   if (!r->opt.quiet) {
     std::printf("%s\n", line.c_str());
@@ -482,96 +108,26 @@ gboolean OnTick(gpointer data) {
   }
   // A camera that stops while the others go on: say so once (tracking halts and rsisink holds
   // the robot by itself; this names the cause).
-  bool any_moving = false;
-  for (auto& c : r->board.cams) any_moving |= c->n.load() != c->seen;
-  for (auto& c : r->board.cams) {
-    const uint64_t n = c->n.load();
-    if (n != c->seen || !c->moved_us) {
-      if (c->reported && n != c->seen)
-        std::fprintf(stderr, "sg-run: camera %s delivers frames again\n", c->label.c_str());
-      c->seen = n;
-      c->moved_us = now;
-      c->reported = false;
-    } else if (!c->reported && any_moving && !r->eos_sent && now - c->moved_us > 1000000) {
-      c->reported = true;
-      std::fprintf(stderr,
-                   "sg-run: camera %s: no frames for %.1f s while the other camera runs "
-                   "(camera stopped, cable or network?); tracking halts, the robot holds\n",
-                   c->label.c_str(), (now - c->moved_us) / 1e6);
-    }
-  }
+  for (const std::string& m : r->board.WatchCameras(now, r->eos_sent))
+    std::fprintf(stderr, "sg-run: %s\n", m.c_str());
   if (r->opt.duration_s > 0 && Elapsed(r) >= r->opt.duration_s) SendEos(r, "duration reached");
   return G_SOURCE_CONTINUE;
 }
 
-// Stops the recording branch: a DROP probe at the entry of each recording queue, so the failed
-// branch returns nothing to the tees (this runs in the failing element's streaming thread, before
-// the error flows back upstream).
-void BlockRecording(Run* r) {
-  if (r->rec_failed.exchange(true)) return;
-  for (GstElement* q : r->rec_queues) {
-    GstPad* sink = gst_element_get_static_pad(q, "sink");
-    gst_pad_add_probe(
-        sink, static_cast<GstPadProbeType>(GST_PAD_PROBE_TYPE_DATA_DOWNSTREAM),
-        [](GstPad*, GstPadProbeInfo* info, gpointer) {
-          // Keep flushes; drop buffers and serialized events (EOS included).
-          if (GST_PAD_PROBE_INFO_TYPE(info) & GST_PAD_PROBE_TYPE_EVENT_FLUSH)
-            return GST_PAD_PROBE_PASS;
-          return GST_PAD_PROBE_DROP;
-        },
-        nullptr, nullptr);
-    gst_object_unref(sink);
-  }
-}
-
-// Main thread: take the failed recording branch out of the pipeline so that EOS no longer waits
-// for its sink.
-void RemoveRecording(Run* r) {
-  if (r->rec_removed) return;
-  r->rec_removed = true;
-  std::vector<GstElement*> rec;
-  GstIterator* it = gst_bin_iterate_elements(GST_BIN(r->pipeline));
-  GValue v = G_VALUE_INIT;
-  while (gst_iterator_next(it, &v) == GST_ITERATOR_OK) {
-    auto* e = GST_ELEMENT(g_value_get_object(&v));
-    if (IsRecordingElement(GST_OBJECT(e))) rec.push_back(GST_ELEMENT(gst_object_ref(e)));
-    g_value_unset(&v);
-  }
-  gst_iterator_free(it);
-  for (GstElement* q : r->rec_queues) {  // release the tee pads that fed the branch
-    GstPad* sink = gst_element_get_static_pad(q, "sink");
-    if (GstPad* peer = gst_pad_get_peer(sink)) {
-      GstElement* up = gst_pad_get_parent_element(peer);
-      gst_pad_unlink(peer, sink);
-      if (up && GST_PAD_TEMPLATE_PRESENCE(GST_PAD_PAD_TEMPLATE(peer)) == GST_PAD_REQUEST)
-        gst_element_release_request_pad(up, peer);
-      if (up) gst_object_unref(up);
-      gst_object_unref(peer);
-    }
-    gst_object_unref(sink);
-  }
-  for (GstElement* e : rec) {
-    gst_element_set_locked_state(e, TRUE);
-    gst_element_set_state(e, GST_STATE_NULL);
-    gst_bin_remove(GST_BIN(r->pipeline), e);
-    gst_object_unref(e);
-  }
-}
-
+// The failing element's streaming thread: cut the branch off before the error flows upstream.
 GstBusSyncReply SyncHandler(GstBus*, GstMessage* m, gpointer data) {
   auto* r = static_cast<Run*>(data);
-  if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ERROR && IsRecordingElement(GST_MESSAGE_SRC(m)))
-    BlockRecording(r);
+  if (!r->recording.OnSyncMessage(m)) r->preview.OnSyncMessage(m);
   return GST_BUS_PASS;
 }
 
 bool IsCamera(GstObject* o) {
-  return GST_IS_ELEMENT(o) && FactoryName(GST_ELEMENT(o)) == "aravissrc";
+  return GST_IS_ELEMENT(o) && sg::FactoryName(GST_ELEMENT(o)) == "aravissrc";
 }
 
 std::string Hint(GstMessage* m, const GError* e) {
   GstObject* src = GST_MESSAGE_SRC(m);
-  const std::string fac = GST_IS_ELEMENT(src) ? FactoryName(GST_ELEMENT(src)) : "";
+  const std::string fac = GST_IS_ELEMENT(src) ? sg::FactoryName(GST_ELEMENT(src)) : "";
   if (fac == "aravissrc")
     return "check camera-name (for the virtual cell: is fake-rig running, and does this run in "
            "its client namespace, `ip netns exec sgcell-client ...`?)";
@@ -598,10 +154,14 @@ gboolean OnBus(GstBus*, GstMessage* m, gpointer data) {
   auto* r = static_cast<Run*>(data);
   switch (GST_MESSAGE_TYPE(m)) {
     case GST_MESSAGE_ERROR:
-      if (IsRecordingElement(GST_MESSAGE_SRC(m))) {
+      if (r->recording.Contains(GST_MESSAGE_SRC(m))) {
         PrintError(m, "recording stopped, tracking goes on: error from");
-        if (r->rec_error.empty()) r->rec_error = "recording failed";
-        RemoveRecording(r);
+        r->recording.Remove(GST_BIN(r->pipeline));
+        break;
+      }
+      if (r->preview.Contains(GST_MESSAGE_SRC(m))) {
+        PrintError(m, "preview stopped, tracking goes on: error from");
+        r->preview.Remove(GST_BIN(r->pipeline));
         break;
       }
       if (r->playing && IsCamera(GST_MESSAGE_SRC(m))) {
@@ -635,7 +195,7 @@ gboolean OnBus(GstBus*, GstMessage* m, gpointer data) {
       break;
     }
     case GST_MESSAGE_EOS:
-      Quit(r, !r->failed_cameras.empty() ? 5 : r->rec_failed ? 4 : 0);
+      Quit(r, !r->failed_cameras.empty() ? 5 : r->recording.failed() ? 4 : 0);
       break;
     case GST_MESSAGE_ELEMENT: {
       const GstStructure* s = gst_message_get_structure(m);
@@ -666,83 +226,10 @@ gboolean OnBus(GstBus*, GstMessage* m, gpointer data) {
   return G_SOURCE_CONTINUE;
 }
 
-#ifdef SG_HAVE_ARAVIS
-// Aravis 0.8.26 sends a frame drawn by a custom fill pattern of an in-process Fake camera with
-// size 0 (only its built-in pattern sets the received size, a private field), so the rig draws
-// into each frame as it leaves aravissrc instead: the same scene, on the same 50 fps grid of the
-// wall clock (the frame arrives within a period of its exposure).
-GstPadProbeReturn RigDrawProbe(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* c = static_cast<Run::RigCam*>(data);
-  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
-  if (!buf) return GST_PAD_PROBE_OK;
-  buf = gst_buffer_make_writable(buf);
-  GST_PAD_PROBE_INFO_DATA(info) = buf;
-  GstMapInfo map;
-  const int w = c->scene->width(), h = c->scene->height();
-  bool shown = true;
-  if (gst_buffer_map(buf, &map, GST_MAP_WRITE)) {
-    if (map.size == size_t(w) * h)
-      shown = c->scene->Draw(c->index, uint64_t(g_get_real_time()) * 1000, map.data, w, h, w);
-    gst_buffer_unmap(buf, &map);
-  }
-  // A render that was late: the frame is skipped, as a triggered camera skips a trigger.
-  return shown ? GST_PAD_PROBE_OK : GST_PAD_PROBE_DROP;
-}
-
-// The fake cameras exist once aravissrc has started: attach the rig's drawing to each.
-bool AttachFakeRig(Run* r) {
-  sg::RigSceneOptions so;
-  so.truth_path = r->opt.rig_truth;
-  so.trajectory = r->opt.rig_trajectory;
-  so.hidden = r->opt.rig_hidden;
-  try {
-    r->scene = std::make_unique<sg::RigScene>(so);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sg-run: --fake-rig: %s\n", e.what());
-    return false;
-  }
-  int attached = 0;
-  for (GstElement* e : AllElements(GST_BIN(r->pipeline))) {
-    if (FactoryName(e) == "aravissrc") {
-      ArvCamera* cam = nullptr;
-      g_object_get(e, "camera", &cam, nullptr);
-      ArvDevice* dev = cam ? arv_camera_get_device(cam) : nullptr;
-      if (dev && ARV_IS_FAKE_DEVICE(dev)) {
-        const int idx = g_strstr_len(GST_OBJECT_NAME(e), -1, "right") ? 1 : 0;
-        r->rig_cams[idx] = {r->scene.get(), idx};
-        GstPad* src = gst_element_get_static_pad(e, "src");
-        gst_pad_add_probe(src, GST_PAD_PROBE_TYPE_BUFFER, RigDrawProbe, &r->rig_cams[idx], nullptr);
-        gst_object_unref(src);
-        ++attached;
-      }
-      if (cam) g_object_unref(cam);
-    }
-    gst_object_unref(e);
-  }
-  if (!attached) {
-    std::fprintf(stderr,
-                 "sg-run: --fake-rig: no aravissrc with a Fake camera (camera-name="
-                 "Fake_1) in the pipeline\n");
-    return false;
-  }
-  std::fprintf(stderr,
-               "sg-run: --fake-rig: in-process Aravis Fake interface (no network namespaces); "
-               "drawing into %d camera(s)\n",
-               attached);
-  return true;
-}
-#endif
-
 void WriteLatency(Run* r) {
-  if (r->opt.latency_path.empty()) return;
-  FILE* f = std::fopen(r->opt.latency_path.c_str(), "w");
-  if (!f) {
-    std::fprintf(stderr, "sg-run: cannot write --latency file '%s'\n", r->opt.latency_path.c_str());
-    return;
-  }
-  std::lock_guard<std::mutex> lock(r->latency.m);
-  for (const std::string& row : r->latency.rows) std::fprintf(f, "%s\n", row.c_str());
-  std::fclose(f);
+  std::string error;
+  if (!r->opt.latency_path.empty() && !r->latency.Write(r->opt.latency_path, &error))
+    std::fprintf(stderr, "sg-run: %s\n", error.c_str());
 }
 
 void WriteStats(Run* r) {
@@ -814,7 +301,7 @@ int main(int argc, char** argv) {
 
   gst_init(nullptr, nullptr);
 #ifdef SG_HAVE_ARAVIS
-  if (r.opt.fake_rig) arv_enable_interface("Fake");
+  if (r.opt.fake_rig) sg::InProcessRig::EnableFakeInterface();
 #endif
   GError* err = nullptr;
   GstElement* top = gst_parse_launch_full(desc.c_str(), nullptr, GST_PARSE_FLAG_FATAL_ERRORS, &err);
@@ -836,7 +323,20 @@ int main(int argc, char** argv) {
     gst_pipeline_use_clock(GST_PIPELINE(r.pipeline), clock);
     gst_object_unref(clock);
   }
-  InstallProbes(&r);
+  GstBin* bin = GST_BIN(r.pipeline);
+  sg::InstallCounters(bin, &r.board);
+  r.recording.Attach(bin, &r.board.rec_in, &r.board.rec_out);
+  if (!r.opt.latency_path.empty()) r.latency.Install(bin);
+  if (!r.opt.preview_path.empty()) {
+    std::string error;
+    if (!r.snapshots.Add(bin, {r.opt.preview_path, r.opt.preview_interval_s, r.opt.preview_width},
+                         &error)) {
+      std::fprintf(stderr, "sg-run: %s\n", error.c_str());
+      gst_object_unref(r.pipeline);
+      return 2;
+    }
+    r.preview.Attach(bin);
+  }
 
   r.loop = g_main_loop_new(nullptr, FALSE);
   GstBus* bus = gst_element_get_bus(r.pipeline);
@@ -859,20 +359,24 @@ int main(int argc, char** argv) {
     return 1;
   }
 #ifdef SG_HAVE_ARAVIS
-  if (r.opt.fake_rig && !AttachFakeRig(&r)) {
-    gst_element_set_state(r.pipeline, GST_STATE_NULL);
-    return 2;
+  if (r.opt.fake_rig) {
+    sg::RigSceneOptions so;
+    so.truth_path = r.opt.rig_truth;
+    so.trajectory = r.opt.rig_trajectory;
+    so.hidden = r.opt.rig_hidden;
+    std::string error;
+    if (!r.rig.Attach(bin, so, &error)) {
+      std::fprintf(stderr, "sg-run: --fake-rig: %s\n", error.c_str());
+      gst_element_set_state(r.pipeline, GST_STATE_NULL);
+      return 2;
+    }
+    std::fprintf(stderr,
+                 "sg-run: --fake-rig: in-process Aravis Fake interface (no network namespaces); "
+                 "drawing into %d camera(s)\n",
+                 r.rig.cameras());
   }
 #endif
   g_timeout_add(1000, OnTick, &r);
-  if (!r.opt.preview_path.empty())
-    g_timeout_add(
-        50,
-        [](gpointer d) -> gboolean {
-          MaybePreview(static_cast<Run*>(d), g_get_monotonic_time());
-          return G_SOURCE_CONTINUE;
-        },
-        &r);
   g_main_loop_run(r.loop);
 
   const std::string last = StatusLine(&r, -1, nullptr);
@@ -881,7 +385,6 @@ int main(int argc, char** argv) {
   WriteLatency(&r);
   gst_element_set_state(r.pipeline, GST_STATE_NULL);
   if (r.exit_code == 4) std::fprintf(stderr, "sg-run: finished, but the recording failed\n");
-  for (GstElement* q : r.rec_queues) gst_object_unref(q);
   gst_object_unref(bus);
   gst_object_unref(r.pipeline);
   g_main_loop_unref(r.loop);

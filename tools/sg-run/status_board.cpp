@@ -190,4 +190,29 @@ std::string StatusBoard::Line(double elapsed_s, double dt, const RecordingStatus
   return line;
 }
 
+std::vector<std::string> StatusBoard::WatchCameras(gint64 now_us, bool ending) {
+  std::vector<std::string> said;
+  bool any_moving = false;
+  for (auto& c : cams) any_moving |= c->n.load() != c->seen;
+  char buf[256];
+  for (auto& c : cams) {
+    const uint64_t n = c->n.load();
+    if (n != c->seen || !c->moved_us) {
+      if (c->reported && n != c->seen)
+        said.push_back("camera " + c->label + " delivers frames again");
+      c->seen = n;
+      c->moved_us = now_us;
+      c->reported = false;
+    } else if (!c->reported && any_moving && !ending && now_us - c->moved_us > 1000000) {
+      c->reported = true;
+      std::snprintf(buf, sizeof buf,
+                    "camera %s: no frames for %.1f s while the other camera runs (camera "
+                    "stopped, cable or network?); tracking halts, the robot holds",
+                    c->label.c_str(), (now_us - c->moved_us) / 1e6);
+      said.push_back(buf);
+    }
+  }
+  return said;
+}
+
 }  // namespace sg

@@ -59,6 +59,11 @@ class StatusBoard {
     for (auto& kv : last_msg_) fn(static_cast<const GstStructure*>(kv.second));
   }
 
+  // The camera watchdog, once a second: a camera whose count has not moved for a second while
+  // another's has (and the run is not ending) is named once, and again when it delivers anew.
+  // Returns the messages to print.
+  std::vector<std::string> WatchCameras(gint64 now_us, bool ending);
+
   // The status line at ELAPSED_S seconds. DT: seconds since the last line (rates over that
   // interval, and the counters' `last` move on); DT < 0: rates over the whole run. STATS, when
   // given, receives the final figures as NAME=VALUE pairs.
