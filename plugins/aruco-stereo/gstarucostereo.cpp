@@ -368,26 +368,6 @@ static gboolean Start(GstAggregator *agg) {
   return TRUE;
 }
 
-// The vfuncs: C++ exceptions become element errors (SG_TRY_ELEMENT).
-static GstFlowReturn gst_aruco_stereo_aggregate(GstAggregator *agg, gboolean timeout) {
-  GstFlowReturn ret = GST_FLOW_ERROR;
-  return SG_TRY_ELEMENT(agg, ret = Aggregate(agg, timeout)) ? ret : GST_FLOW_ERROR;
-}
-static gboolean gst_aruco_stereo_sink_event(GstAggregator *agg, GstAggregatorPad *pad,
-                                            GstEvent *event) {
-  gboolean ret = FALSE;
-  return SG_TRY_ELEMENT(agg, ret = SinkEvent(agg, pad, event)) && ret;
-}
-static gboolean gst_aruco_stereo_sink_query(GstAggregator *agg, GstAggregatorPad *pad,
-                                            GstQuery *query) {
-  gboolean ret = FALSE;
-  return SG_TRY_ELEMENT(agg, ret = SinkQuery(agg, pad, query)) && ret;
-}
-static gboolean gst_aruco_stereo_start(GstAggregator *agg) {
-  gboolean ret = FALSE;
-  return SG_TRY_ELEMENT(agg, ret = Start(agg)) && ret;
-}
-
 static gboolean gst_aruco_stereo_stop(GstAggregator *agg) {
   GstArucoStereo *self = GST_ARUCO_STEREO(agg);
   self->state->detector.reset();
@@ -651,11 +631,12 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
       "unbiased sub-pixel corners in both views (application/x-aruco-stereo)",
       "sensorguide");
 
-  agg_class->aggregate = GST_DEBUG_FUNCPTR(gst_aruco_stereo_aggregate);
-  agg_class->sink_event = GST_DEBUG_FUNCPTR(gst_aruco_stereo_sink_event);
-  agg_class->sink_query = GST_DEBUG_FUNCPTR(gst_aruco_stereo_sink_query);
+  // C++ exceptions in the vfuncs become element errors (SG_GUARDED).
+  agg_class->aggregate = SG_GUARDED(Aggregate, GST_FLOW_ERROR);
+  agg_class->sink_event = SG_GUARDED(SinkEvent, FALSE);
+  agg_class->sink_query = SG_GUARDED(SinkQuery, FALSE);
   agg_class->update_src_caps = GST_DEBUG_FUNCPTR(gst_aruco_stereo_update_src_caps);
-  agg_class->start = GST_DEBUG_FUNCPTR(gst_aruco_stereo_start);
+  agg_class->start = SG_GUARDED(Start, FALSE);
   agg_class->stop = GST_DEBUG_FUNCPTR(gst_aruco_stereo_stop);
   agg_class->flush = GST_DEBUG_FUNCPTR(gst_aruco_stereo_flush);
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;

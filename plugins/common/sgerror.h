@@ -52,6 +52,24 @@ void sg_element_post_exception(GstElement *element, const std::exception &e, con
     return false;                                                                     \
   }())
 
+// A vfunc that calls FN(self, args...) under SG_TRY_ELEMENT and returns FAIL when it threw, so
+// that an element writes its vfuncs as plain C++ functions of the vfunc's own signature:
+//   agg_class->aggregate = SG_GUARDED(Aggregate, GST_FLOW_ERROR);
+template <auto Fn>
+struct SgGuard;
+template <typename R, typename Self, typename... Args, R (*Fn)(Self *, Args...)>
+struct SgGuard<Fn> {
+  template <R Fail>
+  static R Call(Self *self, Args... args) {
+    R ret = Fail;
+    return SG_TRY_ELEMENT(self, ret = Fn(self, args...)) ? ret : Fail;
+  }
+  // The function pointer, typed (GST_DEBUG_FUNCPTR casts it, which cannot pick a template).
+  template <R Fail>
+  static constexpr R (*kCall)(Self *, Args...) = &Call<Fail>;
+};
+#define SG_GUARDED(fn, fail) GST_DEBUG_FUNCPTR((SgGuard<fn>::kCall<fail>))
+
 // The data-path policy. Counts one bad input buffer (*COUNT, under ELEMENT's object lock; the
 // element's `bad-buffers` property reads it). The first one posts an element WARNING
 // (STREAM/DECODE) so the application hears of it once; the log says the 1st to 10th, then every

@@ -415,40 +415,9 @@ static GstFlowReturn Flush(GstAggregator *agg) {
   return GST_FLOW_OK;
 }
 
-// The vfuncs: C++ exceptions become element errors (SG_TRY_ELEMENT).
-static GstFlowReturn gst_stereo_preview_aggregate(GstAggregator *agg, gboolean timeout) {
-  GstFlowReturn ret = GST_FLOW_ERROR;
-  return SG_TRY_ELEMENT(agg, ret = Aggregate(agg, timeout)) ? ret : GST_FLOW_ERROR;
-}
-static gboolean gst_stereo_preview_sink_event(GstAggregator *agg, GstAggregatorPad *pad,
-                                              GstEvent *event) {
-  gboolean ret = FALSE;
-  return SG_TRY_ELEMENT(agg, ret = SinkEvent(agg, pad, event)) && ret;
-}
-static gboolean gst_stereo_preview_sink_query(GstAggregator *agg, GstAggregatorPad *pad,
-                                              GstQuery *query) {
-  gboolean ret = FALSE;
-  return SG_TRY_ELEMENT(agg, ret = SinkQuery(agg, pad, query)) && ret;
-}
-static gboolean gst_stereo_preview_start(GstAggregator *agg) {
-  gboolean ret = FALSE;
-  return SG_TRY_ELEMENT(agg, ret = Start(agg)) && ret;
-}
 static gboolean gst_stereo_preview_stop(GstAggregator *agg) {
   GST_STEREO_PREVIEW(agg)->state->stereo.Stop();
   return TRUE;
-}
-static GstFlowReturn gst_stereo_preview_flush(GstAggregator *agg) {
-  GstFlowReturn ret = GST_FLOW_ERROR;
-  return SG_TRY_ELEMENT(agg, ret = Flush(agg)) ? ret : GST_FLOW_ERROR;
-}
-static GstAggregatorPad *gst_stereo_preview_create_new_pad(GstAggregator *agg,
-                                                           GstPadTemplate *templ,
-                                                           const gchar *req_name,
-                                                           const GstCaps *caps) {
-  GstAggregatorPad *ret = nullptr;
-  SG_TRY_ELEMENT(agg, ret = CreateNewPad(agg, templ, req_name, caps));
-  return ret;
 }
 
 static void gst_stereo_preview_set_property(GObject *object, guint prop_id, const GValue *value,
@@ -602,13 +571,14 @@ static void gst_stereo_preview_class_init(GstStereoPreviewClass *klass) {
       "sensorguide");
   element_class->release_pad = GST_DEBUG_FUNCPTR(ReleasePad);
 
-  agg_class->aggregate = GST_DEBUG_FUNCPTR(gst_stereo_preview_aggregate);
-  agg_class->sink_event = GST_DEBUG_FUNCPTR(gst_stereo_preview_sink_event);
-  agg_class->sink_query = GST_DEBUG_FUNCPTR(gst_stereo_preview_sink_query);
-  agg_class->start = GST_DEBUG_FUNCPTR(gst_stereo_preview_start);
+  // C++ exceptions in the vfuncs become element errors (SG_GUARDED).
+  agg_class->aggregate = SG_GUARDED(Aggregate, GST_FLOW_ERROR);
+  agg_class->sink_event = SG_GUARDED(SinkEvent, FALSE);
+  agg_class->sink_query = SG_GUARDED(SinkQuery, FALSE);
+  agg_class->start = SG_GUARDED(Start, FALSE);
   agg_class->stop = GST_DEBUG_FUNCPTR(gst_stereo_preview_stop);
-  agg_class->flush = GST_DEBUG_FUNCPTR(gst_stereo_preview_flush);
-  agg_class->create_new_pad = GST_DEBUG_FUNCPTR(gst_stereo_preview_create_new_pad);
+  agg_class->flush = SG_GUARDED(Flush, GST_FLOW_ERROR);
+  agg_class->create_new_pad = SG_GUARDED(CreateNewPad, nullptr);
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 }
 

@@ -10,6 +10,7 @@
 #include <gst/check/gstharness.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -417,6 +418,14 @@ GST_END_TEST;
 
 // --- errors that are errors: configuration and resources, by category -----------------------
 
+namespace {
+// A vfunc body as the elements write them (plain C++, may throw).
+GstFlowReturn MayThrow(GstElement *, int n) {
+  if (n < 0) throw sg::Error(sg::ErrorCategory::kResource, "cannot open /nonexistent/x", ENOENT);
+  return n ? GST_FLOW_EOS : GST_FLOW_OK;
+}
+}  // namespace
+
 GST_START_TEST(test_error_categories_and_domains) {
   const std::string dir = SgTempDir();
   const std::string bad = dir + "/bad.yml";
@@ -477,6 +486,25 @@ GST_START_TEST(test_error_categories_and_domains) {
   g_error_free(e);
   gst_message_unref(m);
   gst_element_set_state(el, GST_STATE_NULL);
+  Detach(el, bus);
+  gst_object_unref(el);
+  // SG_GUARDED's wrapper: the result passes through; an exception is the fail value and one
+  // element error of the exception's category.
+  GstFlowReturn (*vfunc)(GstElement *, int) = SgGuard<MayThrow>::kCall<GST_FLOW_ERROR>;
+  el = gst_element_factory_make("fakesink", NULL);
+  bus = AttachBus(el);
+  ck_assert_int_eq(vfunc(el, 1), GST_FLOW_EOS);
+  ck_assert_int_eq(vfunc(el, 0), GST_FLOW_OK);
+  ck_assert(gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR) == NULL);
+  ck_assert_int_eq(vfunc(el, -1), GST_FLOW_ERROR);
+  m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+  ck_assert(m != NULL);
+  gst_message_parse_error(m, &e, NULL);
+  ck_assert_msg(g_error_matches(e, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NOT_FOUND) &&
+                    strstr(e->message, "/nonexistent/x"),
+                "%s", e->message);
+  g_error_free(e);
+  gst_message_unref(m);
   Detach(el, bus);
   gst_object_unref(el);
   std::remove(bad.c_str());
