@@ -193,6 +193,13 @@ void Guidance::ResetSession() {
   if (state_ != GuidanceState::kDisengaged) state_ = GuidanceState::kWaitingForPose;
 }
 
+void Guidance::RestoreOutput(const Output& o) {
+  trans_ = o.trans;
+  rot_ = o.rot;
+  abc_ = o.abc;
+  last_abs_ = o.abs;
+}
+
 bool Guidance::Usable(const BodyPose* pose, int64_t pose_time_ns, int64_t now_ns, BodyPose* clean) {
   if (!pose) return false;
   const Eigen::Vector4d q = pose->orientation.coeffs();

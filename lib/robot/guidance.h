@@ -159,6 +159,18 @@ class Guidance {
   const Eigen::Vector3d& acceleration_mm_s2() const { return trans_.a; }
   const Eigen::Vector3d& angular_acceleration_deg_s2() const { return rot_.a; }
   KukaAbc abc() const { return abc_; }
+  // The output with its rates and last KUKA angles, as a value. When an answer did not reach the
+  // controller in time (it held the previous correction, HOLDON=1, or added nothing, HOLDON=0),
+  // the answerer puts back the output the controller holds (lib/robot/controller_hold.h), so
+  // the next answer moves on one cycle's worth from what the robot has, never more, and a
+  // relative correction's sum stays the output.
+  struct Output {
+    GroupState trans, rot;
+    KukaAbc abc;
+    RKorr abs;  // the absolute correction last output
+  };
+  Output output() const { return {trans_, rot_, abc_, last_abs_}; }
+  void RestoreOutput(const Output& o);
   // The target of the last cycle after clamping (base frame; mm and rotation vector deg).
   const Eigen::Vector3d& target_mm() const { return target_t_.x; }
   const Eigen::Vector3d& target_rotation_deg() const { return target_r_.x; }

@@ -2,6 +2,7 @@
 # the RSI answerer and its thread
 area_sources = files(
   'answerer.cpp',
+  'controller_hold.cpp',
   'guidance.cpp',
   'motion.cpp',
   'registration.cpp',

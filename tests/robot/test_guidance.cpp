@@ -8,6 +8,7 @@
 
 #include "core/kuka_rotation.h"
 #include "motion_oracle.h"
+#include "robot/controller_hold.h"
 #include "robot/guidance.h"
 #include "robot/registration.h"
 #include "rsi/rsi_config.h"
@@ -370,6 +371,82 @@ GST_START_TEST(test_moving_target_followed_without_lag) {
   ck_assert_msg(out_speed <= hand_speed * 1.02, "output at %g mm/s, the hand at most %g", out_speed,
                 hand_speed);
   ck_assert_uint_eq(rig.g.last_limits(), 0);
+}
+GST_END_TEST;
+
+// Late answers (ControllerHold): a controller that holds its correction through late cycles
+// (absolute, HOLDON=1) or adds nothing (relative, HOLDON=0) and counts them in Delay, as RSI
+// does; some telegrams are superseded (never answered). What the controller applies never moves
+// more than one cycle's worth of the speed limit (with the old dt-only rule the step after a
+// late cycle was two cycles' worth), and a relative correction's sum ends at the output.
+GST_START_TEST(test_late_answers_held) {
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    std::mt19937_64 rng(seed * 104729);
+    std::uniform_real_distribution<double> u(0, 1);
+    const bool relative = seed % 2 == 0;
+    const CorrectionMode mode = relative ? CorrectionMode::kRelative : CorrectionMode::kAbsolute;
+    static const uint64_t kCycleMs[] = {4, 4, 12, 1, 8, 2};
+    const uint64_t cycle_ms = kCycleMs[seed - 1];
+    const double dt = 1e-3 * cycle_ms;
+    LimiterParams lp;
+    Guidance g(lp);
+    g.Engage();
+    sg::ControllerHold hold;
+    hold.Reset(g.output());
+    double applied[6] = {0, 0, 0, 0, 0, 0};  // the controller's correction
+    Eigen::Vector3d prev_applied = Eigen::Vector3d::Zero();
+    RKorr last_applied;  // the absolute correction of the last answer applied
+    uint64_t delay = 0, late = 0;
+    double worst_step = 0;
+    int64_t now = 1000000000;
+    BodyPose body;
+    const double w = 2 * M_PI / (2 + 4 * u(rng));
+    const double amp = 60 + 120 * u(rng);
+    for (int k = 0; k < 6000; ++k) {
+      now += int64_t(cycle_ms) * 1000000;
+      const uint64_t ipoc = 1000 + uint64_t(k) * cycle_ms;
+      const double t = k * dt;
+      // A hand fast enough to run into the speed limit now and then.
+      body.position_mm = {amp * std::sin(w * t), amp * std::sin(2 * w * t), 800};
+      body.velocity_mm_s = {amp * w * std::cos(w * t), 2 * amp * w * std::cos(2 * w * t), 0};
+      const bool superseded = u(rng) < 0.03;   // never answered: the controller counts it late
+      const bool answer_late = u(rng) < 0.10;  // answered, but after the controller's deadline
+      bool on_time = false;
+      RKorr out;
+      if (!superseded) {
+        if (const Guidance::Output* held = hold.OnTelegram(ipoc, delay, cycle_ms))
+          g.RestoreOutput(*held);
+        out = g.Step(now, dt, &body, now, mode);
+        hold.Answered(ipoc, delay, g.output());
+        on_time = !answer_late;
+      }
+      if (on_time) {
+        const double o[6] = {out.x, out.y, out.z, out.a, out.b, out.c};
+        for (int i = 0; i < 6; ++i) applied[i] = relative ? applied[i] + o[i] : o[i];
+        last_applied = g.output().abs;
+      } else {
+        ++delay;
+        ++late;
+      }
+      const Eigen::Vector3d a(applied[0], applied[1], applied[2]);
+      worst_step = std::max(worst_step, (a - prev_applied).norm());
+      prev_applied = a;
+    }
+    g_print(
+        "late answers, %s, %llu ms cycle: %llu late, %llu restored, largest step %.4f mm "
+        "(limit %.4f)\n",
+        relative ? "relative" : "absolute", static_cast<unsigned long long>(cycle_ms),
+        static_cast<unsigned long long>(late), static_cast<unsigned long long>(hold.restored()),
+        worst_step, lp.max_speed_mm_s * dt);
+    ck_assert_uint_gt(hold.restored(), 100);
+    ck_assert_msg(worst_step <= lp.max_speed_mm_s * dt * (1 + 1e-9) + 1e-9,
+                  "seed %llu: a step of %.4f mm, the speed limit allows %.4f",
+                  static_cast<unsigned long long>(seed), worst_step, lp.max_speed_mm_s * dt);
+    // The sum of the increments applied is the absolute output they came from (no drift).
+    SG_ASSERT_NEAR(applied[0], last_applied.x, 1e-6);
+    SG_ASSERT_NEAR(applied[1], last_applied.y, 1e-6);
+    SG_ASSERT_NEAR(applied[2], last_applied.z, 1e-6);
+  }
 }
 GST_END_TEST;
 
@@ -793,6 +870,7 @@ static Suite* guidance_suite(void) {
   tcase_add_test(tc, test_workspace_box);
   tcase_add_test(tc, test_speed_accel_jerk_limits);
   tcase_add_test(tc, test_moving_target_followed_without_lag);
+  tcase_add_test(tc, test_late_answers_held);
   tcase_add_test(tc, test_wire_properties);
   tcase_add_test(tc, test_rotation_limit_wrap_and_gimbal);
   tcase_add_test(tc, test_stale_pose_halts_smoothly_and_resumes_without_jump);
