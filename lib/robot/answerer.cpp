@@ -185,6 +185,10 @@ void RsiAnswerer::Start() {
     engage_field_ = -1;
     if (!s.engage_input.empty())
       engage_field_ = cfg_.send.Require(s.engage_input, "SEND (engage-input)");
+    capture_on_ = !s.capture_send.empty();
+    if (capture_on_)
+      capture_ =
+          RequireRsiCartesian(cfg_.send, s.capture_send, "SEND (capture_send, e.g. DEF_RIst)");
     status_field_ = s.status_output.empty() ? -1 : cfg_.receive.Find(s.status_output);
   } catch (const RsiConfigError& e) {
     throw AnswererError(AnswererError::kConfig, e.what());
@@ -260,6 +264,9 @@ void RsiAnswerer::Start() {
                           "cannot write the cycle log '" + s.cycle_log + "': " + strerror(err));
     }
     std::fputs("ipoc,mono_ns,state,limits,x,y,z,a,b,c,tx,ty,tz\n", cycle_file_);
+  }
+  cycle_ring_on_ = cycle_file_ || cycle_fn_;
+  if (cycle_ring_on_) {
     cycle_ring_.assign(kCycleRing, CycleRecord{});
     cycle_head_ = cycle_tail_ = 0;
   }
@@ -307,8 +314,8 @@ void RsiAnswerer::Stop() {
   hk_cv_.notify_all();
   if (thread_.joinable()) thread_.join();
   if (housekeeping_.joinable()) housekeeping_.join();
+  DrainCycleRing();  // what the housekeeping thread had not handed on yet
   if (cycle_file_) {
-    DrainCycleLog();
     std::fclose(cycle_file_);
     cycle_file_ = nullptr;
   }
@@ -324,7 +331,7 @@ void RsiAnswerer::Housekeeping() {
   while (!hk_stop_) {
     hk_cv_.wait_for(lock, std::chrono::seconds(1));
     if (hk_stop_) break;
-    DrainCycleLog();
+    DrainCycleRing();
     if (stats_fn_) {
       lock.unlock();
       stats_fn_(stats());
@@ -333,19 +340,29 @@ void RsiAnswerer::Housekeeping() {
   }
 }
 
-void RsiAnswerer::DrainCycleLog() {
-  if (!cycle_file_) return;
+void RsiAnswerer::DrainCycleRing() {
+  if (!cycle_ring_on_) return;
   const uint64_t head = cycle_head_.load(std::memory_order_acquire);
   uint64_t tail = cycle_tail_.load(std::memory_order_relaxed);
   for (; tail < head; ++tail) {
     const CycleRecord& r = cycle_ring_[tail % kCycleRing];
-    std::fprintf(cycle_file_, "%llu,%lld,%s,%u,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n",
-                 static_cast<unsigned long long>(r.ipoc), static_cast<long long>(r.mono_ns),
-                 GuidanceStateName(r.state), r.limits, r.corr[0], r.corr[1], r.corr[2], r.corr[3],
-                 r.corr[4], r.corr[5], r.target[0], r.target[1], r.target[2]);
+    if (cycle_file_)
+      std::fprintf(cycle_file_, "%llu,%lld,%s,%u,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n",
+                   static_cast<unsigned long long>(r.ipoc), static_cast<long long>(r.mono_ns),
+                   GuidanceStateName(r.state), r.limits, r.corr[0], r.corr[1], r.corr[2], r.corr[3],
+                   r.corr[4], r.corr[5], r.target[0], r.target[1], r.target[2]);
+    if (cycle_fn_) {
+      CycleSample c;
+      c.ipoc = r.ipoc;
+      c.mono_ns = r.mono_ns;
+      c.state = r.state;
+      c.has_capture = r.has_capture;
+      std::copy(r.capture, r.capture + 6, c.capture.begin());
+      cycle_fn_(c);
+    }
   }
   cycle_tail_.store(tail, std::memory_order_release);
-  std::fflush(cycle_file_);
+  if (cycle_file_) std::fflush(cycle_file_);
 }
 
 void RsiAnswerer::RecordAnswerTime(double us) {
@@ -602,7 +619,7 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
     for (int b = 0; b < kLimitFlagCount; ++b)
       if (limits & (1u << b)) ++stats_.limited_by[b];
   }
-  if (cycle_file_) {
+  if (cycle_ring_on_) {
     const uint64_t head = cycle_head_.load(std::memory_order_relaxed);
     if (head - cycle_tail_.load(std::memory_order_acquire) < kCycleRing) {
       CycleRecord& r = cycle_ring_[head % kCycleRing];
@@ -614,7 +631,14 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
                       state,
                       guidance_.last_limits(),
                       {t.x(), t.y(), t.z(), abc.a_deg, abc.b_deg, abc.c_deg},
-                      {tt.x(), tt.y(), tt.z()}};
+                      {tt.x(), tt.y(), tt.z()},
+                      capture_on_,
+                      {}};
+      // Six doubles copied here; the sink gets them on the housekeeping thread.
+      for (int i = 0; capture_on_ && i < 6; ++i) {
+        r.has_capture = r.has_capture && tel.values.present[capture_[i]];
+        r.capture[i] = tel.values.num[capture_[i]];
+      }
       cycle_head_.store(head + 1, std::memory_order_release);
     } else {
       ++stats_.cycle_log_dropped;

@@ -59,6 +59,18 @@ struct AnswererSettings {
   // Per-cycle CSV (ipoc,mono_ns,state,limits,x..c,tx,ty,tz; written off the answering thread);
   // "" = none.
   std::string cycle_log;
+  // A Cartesian SEND element (e.g. "RIst", the robot's actual pose) copied into each answered
+  // cycle's CycleSample; "" = none. Start() throws if SEND lacks any of its X..C.
+  std::string capture_send;
+};
+
+// One answered cycle, for the cycle sink (RsiAnswerer::SetCycleSink).
+struct CycleSample {
+  uint64_t ipoc = 0;
+  int64_t mono_ns = 0;  // RsiAnswerer::NowNs() when the answering thread took the telegram
+  GuidanceState state = GuidanceState::kDisengaged;
+  bool has_capture = false;         // the telegram carried all six values of capture_send
+  std::array<double, 6> capture{};  // its X, Y, Z (mm), A, B, C (deg)
 };
 
 // Answer-time figures in microseconds: receive (kernel timestamp) -> answer handed to the kernel.
@@ -80,7 +92,7 @@ struct AnswerStats {
   std::array<uint64_t, kRsiRejectCount> rejected_by{};
   uint64_t limited = 0;                                // answered cycles in which a limit acted
   std::array<uint64_t, kLimitFlagCount> limited_by{};  // ... per LimitFlags bit
-  uint64_t cycle_log_dropped = 0;  // cycle-log rows lost (the writer fell behind)
+  uint64_t cycle_log_dropped = 0;  // cycle-log rows / cycle samples lost (the ring was full)
   double p50_us = 0, p99_us = 0, p999_us = 0, max_us = 0;
   double p9999_us = 0;
   // The sink's own processing time: the newest telegram read -> its answer handed to the kernel.
@@ -114,6 +126,10 @@ class RsiAnswerer {
   using PoseFn =
       std::function<bool(int64_t now_ns, int64_t ahead_ns, BodyPose* pose, int64_t* pose_time_ns)>;
   using StatsFn = std::function<void(const AnswerStats&)>;
+  // Called for every answered cycle, in order, on the housekeeping thread (about once a second,
+  // a batch at a time) and, for the last ones, in Stop(): never on the answering thread, so it
+  // may allocate, lock and write files. It must not call Start() or Stop().
+  using CycleFn = std::function<void(const CycleSample&)>;
 
   RsiAnswerer();
   ~RsiAnswerer();
@@ -142,6 +158,7 @@ class RsiAnswerer {
   void SetLog(LogFn fn) { log_ = std::move(fn); }
   void SetPoseSource(PoseFn fn) { pose_fn_ = std::move(fn); }
   void SetStatsSink(StatsFn fn) { stats_fn_ = std::move(fn); }
+  void SetCycleSink(CycleFn fn) { cycle_fn_ = std::move(fn); }  // before Start()
 
   // Loads the config, binds the socket, starts the threads. Throws AnswererError with a clear
   // sentence (file:line of a broken config, "port busy", ...).
@@ -163,10 +180,10 @@ class RsiAnswerer {
   void Log(LogLevel level, const std::string& msg);
   void LogLimited(int key, const std::string& msg);
   void RecordAnswerTime(double us);
-  void DrainCycleLog();
+  void DrainCycleRing();
 
-  // The per-cycle log: the answering thread fills a preallocated ring, the housekeeping thread
-  // writes it out (so a slow disk never delays an answer).
+  // The per-cycle log and cycle sink: the answering thread fills a preallocated ring, the
+  // housekeeping thread hands it on (so a slow disk or sink never delays an answer).
   struct CycleRecord {
     uint64_t ipoc;
     int64_t mono_ns;
@@ -174,9 +191,12 @@ class RsiAnswerer {
     uint32_t limits;
     double corr[6];    // absolute correction (mm, deg)
     double target[3];  // clamped translation target (mm)
+    bool has_capture;
+    double capture[6];  // capture_send's X..C
   };
   std::vector<CycleRecord> cycle_ring_;
   std::atomic<uint64_t> cycle_head_{0}, cycle_tail_{0};
+  bool cycle_ring_on_ = false;  // a cycle log or sink: fixed while running
   FILE* cycle_file_ = nullptr;
   std::atomic<double> lead_ms_{-1};
   // An answer handed to the kernel at sent_real_ns (CLOCK_REALTIME) for the telegram received at
@@ -191,6 +211,8 @@ class RsiAnswerer {
   std::unique_ptr<RsiCodec> rob_, sen_;
   std::array<int, 6> rkorr_{};
   int engage_field_ = -1, status_field_ = -1;
+  std::array<int, 6> capture_{};
+  bool capture_on_ = false;
 
   mutable std::mutex mu_;  // guards settings_, guidance_, stats_, engaged requests
   Guidance guidance_;
@@ -204,6 +226,7 @@ class RsiAnswerer {
   LogFn log_;
   PoseFn pose_fn_;
   StatsFn stats_fn_;
+  CycleFn cycle_fn_;
 
   int sock_ = -1;
   int wake_[2] = {-1, -1};

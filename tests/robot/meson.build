@@ -6,7 +6,8 @@ foreach t : ['test_guidance', 'test_motion', 'test_loop_sim']
   test(t, exe, env: test_env, suite: 'robot', timeout: 120)
 endforeach
 
-# The answering thread: no allocation after warm-up (malloc interposed), late answers by cause.
+# The answering thread: no allocation after warm-up (malloc interposed), late answers by cause,
+# the cycle sink (sg-register listen: RIst of every answered telegram, zero corrections).
 # Not parallel: one case holds a CPU with a SCHED_FIFO hog for a few 12 ms bursts.
 exe = executable('test_answer_alloc', 'test_answer_alloc.cpp', include_directories: test_inc,
   dependencies: test_deps + [threads_dep])

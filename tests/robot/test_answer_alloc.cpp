@@ -1,7 +1,9 @@
 // Real-time hygiene of the answering thread (lib/robot/answerer.h): after warm-up it allocates
-// nothing over thousands of cycles (tracking a moving pose, duplicates included), and each late
-// answer is attributed to its cause: a sink busy with its own work (late-sink) or a thread that
-// could not run (late-host: a higher-priority task on the CPU it is pinned to).
+// nothing over thousands of cycles (tracking a moving pose, duplicates included, a SEND field
+// captured for the cycle sink), and each late answer is attributed to its cause: a sink busy
+// with its own work (late-sink) or a thread that could not run (late-host: a higher-priority
+// task on the CPU it is pinned to). The cycle sink, as sg-register listen uses it, sees every
+// answered telegram's RIst off the answering thread while the answers stay zero corrections.
 #include <dirent.h>
 #include <sched.h>
 #include <unistd.h>
@@ -11,8 +13,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "robot/answerer.h"
 #include "rsi_loopback.h"
@@ -96,13 +100,16 @@ static void Cycle(LoopbackController &c, uint64_t ipoc) {
 struct Sink {
   sg::RsiAnswerer answerer;
   std::atomic<int> fetch_sleep_ms{0};
+  std::atomic<uint64_t> captured{0};
   explicit Sink(int cpu = -1) {
     sg::AnswererSettings s;
     s.config_path = Config();
     s.address = "127.0.0.1";
     s.port = 0;
     s.cpu_affinity = cpu;
+    s.capture_send = "RIst";  // the capture into the cycle ring must not allocate either
     answerer.SetSettings(s);
+    answerer.SetCycleSink([this](const sg::CycleSample &c) { captured += c.has_capture; });
     answerer.SetPoseSource([this](int64_t now, int64_t, sg::BodyPose *pose, int64_t *t) {
       if (const int ms = fetch_sleep_ms.load())
         std::this_thread::sleep_for(std::chrono::milliseconds(ms));
@@ -142,6 +149,8 @@ GST_START_TEST(test_answer_thread_allocates_nothing) {
   ck_assert_msg(g_allocations.load() == 0, "the answering thread allocated %ld times in %d cycles",
                 g_allocations.load(), cycles);
   ck_assert_uint_ge(st.answered, 500 + cycles + cycles / 100);
+  sink.answerer.Stop();  // hands on the last samples; duplicates are not new cycles
+  ck_assert_uint_eq(sink.captured.load(), 500 + cycles);
   ck_assert_msg(st.state == sg::GuidanceState::kTracking, "state %s",
                 sg::GuidanceStateName(st.state));
   ck_assert_msg(st.memory_locked, "mlockall failed (root or CAP_IPC_LOCK expected here)");
@@ -210,12 +219,134 @@ GST_START_TEST(test_late_answers_by_cause) {
 }
 GST_END_TEST;
 
+// sg-register listen's use: no engage input (so never engaged, whatever the telegrams' Engage
+// says), no status output, RIst captured. Every answer is the all-zero <Sen> telegram; the sink
+// sees every answered telegram once, in order, with its RIst and a monotonic time between its
+// sending and its answer, never on the answering thread; the cycle log keeps its format.
+GST_START_TEST(test_cycle_sink_captures_rist) {
+  const std::string cycle_log = SgTempDir() + "/cycles.csv";
+  sg::AnswererSettings s;
+  s.config_path = Config();
+  s.address = "127.0.0.1";
+  s.port = 0;
+  s.status_output.clear();
+  s.realtime = false;
+  s.lock_memory = false;
+  s.capture_send = "RIst";
+  s.cycle_log = cycle_log;
+  sg::RsiAnswerer answerer;
+  answerer.SetSettings(s);
+  struct Seen {
+    sg::CycleSample c;
+    std::string thread;
+  };
+  std::mutex mu;
+  std::vector<Seen> seen;
+  answerer.SetCycleSink([&](const sg::CycleSample &c) {
+    char name[16] = "";
+    pthread_getname_np(pthread_self(), name, sizeof name);
+    std::lock_guard<std::mutex> lock(mu);
+    seen.push_back({c, name});
+  });
+  answerer.Start();
+  LoopbackController c(Config(), answerer.bound_port());
+  const std::array<int, 6> ist = sg::RequireRsiCartesian(c.cfg.send, "RIst", "test");
+  const int engage = c.cfg.send.Require("Engage", "test");
+  sg::RsiValues zero;
+  zero.Reset(c.cfg.receive);
+  const int n = 300;
+  const uint64_t ipoc0 = 5000;
+  std::vector<std::array<double, 6>> sent(n);
+  std::vector<int64_t> before(n), after(n);
+  for (int i = 0; i < n; ++i) {
+    // Different every cycle, and exact in binary and in the codec's decimals.
+    sent[i] = {400 + 0.25 * i,    -120.5 + 0.125 * i, 800 - 0.5 * i,
+               170 + 0.03125 * i, -5 + 0.015625 * i,  179.5 - 0.0625 * i};
+    sg::RsiValues v;
+    v.Reset(c.cfg.send);
+    for (int k = 0; k < 6; ++k) v.num[ist[k]] = sent[i][k];
+    v.num[engage] = i >= n / 2;  // the switch goes on half-way: no engage input, so ignored
+    std::string bytes;
+    ck_assert(c.rob.Build(v, ipoc0 + 4 * i, &bytes));
+    before[i] = sg::RsiAnswerer::NowNs();
+    c.SendRaw(bytes);
+    sg::RsiTelegram t;
+    sg::RsiReject reject = sg::RsiReject::kMalformed;
+    ck_assert_msg(c.Recv(&t, 2000, &reject), "no answer to telegram %d", i);
+    after[i] = sg::RsiAnswerer::NowNs();
+    ck_assert_int_eq(int(reject), int(sg::RsiReject::kNone));
+    ck_assert_uint_eq(t.ipoc, ipoc0 + 4 * i);
+    std::string want;
+    ck_assert(c.sen.Build(zero, t.ipoc, &want));
+    ck_assert_msg(c.last_raw == want, "answer %d is not all zero: %s", i, c.last_raw.c_str());
+  }
+  // A telegram without RIst is answered too; its sample says RIst was missing.
+  const uint64_t last = ipoc0 + 4 * n;
+  c.SendRaw("<Rob Type=\"KUKA\"><IPOC>" + std::to_string(last) + "</IPOC></Rob>");
+  sg::RsiTelegram t;
+  ck_assert(c.Recv(&t, 2000));
+  ck_assert_uint_eq(t.ipoc, last);
+  const sg::AnswerStats st = answerer.stats();
+  answerer.Stop();
+  ck_assert_uint_eq(st.answered, n + 1);
+  ck_assert_msg(st.state == sg::GuidanceState::kDisengaged, "state %s",
+                sg::GuidanceStateName(st.state));
+  ck_assert_uint_eq(st.cycle_log_dropped, 0);
+
+  ck_assert_uint_eq(seen.size(), n + 1);
+  for (int i = 0; i <= n; ++i) {
+    const sg::CycleSample &x = seen[i].c;
+    ck_assert_str_ne(seen[i].thread.c_str(), "sg-rsi-answer");
+    ck_assert_uint_eq(x.ipoc, ipoc0 + 4 * i);
+    ck_assert_msg(x.state == sg::GuidanceState::kDisengaged, "cycle %d: %s", i,
+                  sg::GuidanceStateName(x.state));
+    if (i == n) {
+      ck_assert(!x.has_capture);
+      break;
+    }
+    ck_assert_msg(x.has_capture, "cycle %d: RIst not captured", i);
+    for (int k = 0; k < 6; ++k)
+      ck_assert_msg(x.capture[k] == sent[i][k], "cycle %d, RIst[%d]: %f, sent %f", i, k,
+                    x.capture[k], sent[i][k]);
+    ck_assert_int_ge(x.mono_ns, before[i]);
+    ck_assert_int_le(x.mono_ns, after[i]);
+  }
+
+  // The cycle log: its header as before, one row per sample, the same ipoc and time.
+  std::ifstream f(cycle_log);
+  std::string line;
+  ck_assert(std::getline(f, line));
+  ck_assert_str_eq(line.c_str(), "ipoc,mono_ns,state,limits,x,y,z,a,b,c,tx,ty,tz");
+  for (int i = 0; i <= n; ++i) {
+    ck_assert_msg(std::getline(f, line), "cycle log ends at row %d", i);
+    const std::string head =
+        std::to_string(seen[i].c.ipoc) + "," + std::to_string(seen[i].c.mono_ns) + ",disengaged,";
+    ck_assert_msg(line.rfind(head, 0) == 0, "row %d: %s", i, line.c_str());
+  }
+  ck_assert(!std::getline(f, line));
+
+  // A capture field SEND lacks: a configuration error that names it.
+  s.capture_send = "NoSuchPose";
+  s.cycle_log.clear();
+  answerer.SetSettings(s);
+  bool named = false;
+  try {
+    answerer.Start();
+  } catch (const sg::AnswererError &e) {
+    named = e.kind == sg::AnswererError::kConfig &&
+            std::string(e.what()).find("NoSuchPose.X") != std::string::npos;
+  }
+  ck_assert_msg(named, "a missing capture field was not a clear configuration error");
+}
+GST_END_TEST;
+
 static Suite *answer_alloc_suite(void) {
   Suite *s = suite_create("answer_alloc");
   TCase *tc = tcase_create("general");
   suite_add_tcase(s, tc);
   tcase_add_test(tc, test_answer_thread_allocates_nothing);
   tcase_add_test(tc, test_late_answers_by_cause);
+  tcase_add_test(tc, test_cycle_sink_captures_rist);
   return s;
 }
 
