@@ -2,35 +2,30 @@
 //
 //   sg-register listen  answers the controller's RSI telegrams with zero corrections while the KRL
 //                       program krl/sg_register.src drives the flange through its stops, and logs
-//                       RIst of every telegram to a pose CSV;
+//                       RIst of every answered telegram to a pose CSV (lib/robot/answerer.h, the
+//                       answering loop rsisink uses);
 //   sg-register solve   finds the stops in that log and in the tracked marker log (posesink CSV),
 //                       pairs them in order, solves base <- camera and flange <- marker
 //                       (lib/calib/registration_solver.h), prints the residuals and writes the
 //                       registration file rsisink loads (registration=FILE).
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <memory>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "calib/registration_log.h"
 #include "calib/registration_solver.h"
 #include "core/kuka_rotation.h"
 #include "core/pose_csv.h"
+#include "robot/answerer.h"
 #include "robot/registration.h"
-#include "rsi/rsi_config.h"
-#include "rsi/telegram.h"
 
 namespace {
 
@@ -87,15 +82,9 @@ double Num(const std::string& opt, const char* v, double lo, double hi) {
 volatile std::sig_atomic_t g_stop = 0;
 void OnSignal(int) { g_stop = 1; }
 
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 int Listen(int argc, char** argv) {
-  std::string config, address, controller = "127.0.0.1", output;
-  int port = -1;
+  sg::AnswererSettings s;
+  std::string output;
   double seconds = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -104,13 +93,13 @@ int Listen(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--config")
-      config = value();
+      s.config_path = value();
     else if (a == "--address")
-      address = value();
+      s.address = value();
     else if (a == "--port")
-      port = static_cast<int>(Num(a, value(), 0, 65535));
+      s.port = static_cast<int>(Num(a, value(), 0, 65535));
     else if (a == "--controller")
-      controller = value();
+      s.controller = value();
     else if (a == "--output")
       output = value();
     else if (a == "--seconds")
@@ -121,90 +110,97 @@ int Listen(int argc, char** argv) {
     } else
       UsageError("unknown option '" + a + "'");
   }
-  if (config.empty() || output.empty()) UsageError("listen needs --config and --output");
-  sg::RsiConfig cfg;
+  if (s.config_path.empty() || output.empty()) UsageError("listen needs --config and --output");
+  // Zero corrections (the robot only follows its program): no engage input, so the answerer is
+  // never engaged and Guidance holds its session-start zero; no status bits either.
+  s.engage_input.clear();
+  s.status_output.clear();
+  // A calibration tool: it ran without SCHED_FIFO and mlockall and needs neither.
+  s.realtime = false;
+  s.lock_memory = false;
+  s.capture_send = "RIst";  // base <- flange
+
+  // Samples come from the answerer's housekeeping thread; this thread writes the CSV.
+  std::mutex mu;
+  std::vector<sg::CycleSample> pending, batch;
+  sg::RsiAnswerer answerer;
+  answerer.SetSettings(s);
+  answerer.SetLog([](sg::RsiAnswerer::LogLevel level, const std::string& m) {
+    if (level != sg::RsiAnswerer::LogLevel::kInfo)
+      std::fprintf(stderr, "sg-register: %s\n", m.c_str());
+  });
+  answerer.SetCycleSink([&](const sg::CycleSample& c) {
+    std::lock_guard<std::mutex> lock(mu);
+    pending.push_back(c);
+  });
   try {
-    cfg = sg::LoadRsiConfig(config);
-  } catch (const std::exception& e) {
+    answerer.Start();
+  } catch (const sg::AnswererError& e) {
     Fail(e.what());
   }
-  const sg::RsiCodec rob = sg::RobCodec(cfg), sen = sg::SenCodec(cfg);
-  std::array<int, 6> ist{};
-  try {
-    ist = sg::RequireRsiCartesian(cfg.send, "RIst", "registration (add DEF_RIst to SEND)");
-  } catch (const std::exception& e) {
-    Fail(e.what());
-  }
-  if (address.empty()) address = cfg.ip_number;
-  if (port < 0) port = cfg.port;
-  in_addr bind_addr{}, ctrl_addr{};
-  if (inet_pton(AF_INET, address.c_str(), &bind_addr) != 1)
-    Fail("bind address '" + address + "' is not an IPv4 address");
-  if (!controller.empty() && inet_pton(AF_INET, controller.c_str(), &ctrl_addr) != 1)
-    Fail("controller '" + controller + "' is not an IPv4 address");
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_port = htons(static_cast<uint16_t>(port));
-  sa.sin_addr = bind_addr;
-  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof(sa)) != 0)
-    Fail("cannot bind " + address + ":" + std::to_string(port) + ": " + std::strerror(errno));
+  // Opened after Start() so that a bad config or a busy port leaves an earlier log untouched.
   std::unique_ptr<sg::PoseCsvWriter> csv;
   try {
     csv = std::make_unique<sg::PoseCsvWriter>(output, std::vector<std::string>{"ipoc"});
   } catch (const std::exception& e) {
+    answerer.Stop();
     Fail(e.what());
   }
   csv->set_flush_every_row(false);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  std::printf("listening on %s:%d for RSI telegrams from %s; logging RIst to %s\n", address.c_str(),
-              port, controller.empty() ? "anyone" : controller.c_str(), output.c_str());
+  std::printf("listening on %s:%d for RSI telegrams from %s; logging RIst to %s\n",
+              (s.address.empty() ? answerer.config().ip_number : s.address).c_str(),
+              answerer.bound_port(), s.controller.empty() ? "anyone" : s.controller.c_str(),
+              output.c_str());
   std::fflush(stdout);
-  sg::RsiTelegram tel;
-  sg::RsiValues zero;
-  zero.Reset(cfg.receive);  // zero corrections: the robot only follows its program
-  std::string answer, reason;
-  char buf[sg::kRsiMaxTelegramBytes + 1];
-  const int64_t start = NowNs();
+  uint64_t n = 0;
+  auto write_pending = [&] {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      batch.swap(pending);
+    }
+    for (const sg::CycleSample& c : batch) {
+      if (!c.has_capture) continue;
+      sg::PoseRow row;
+      row.t_ns = static_cast<uint64_t>(c.mono_ns);
+      row.valid = true;
+      row.position_mm = {c.capture[0], c.capture[1], c.capture[2]};
+      const Eigen::Quaterniond q =
+          sg::QuaternionFromAbc({c.capture[3], c.capture[4], c.capture[5]});
+      row.orientation = {q.w(), q.x(), q.y(), q.z()};
+      if (!csv->Write(row, {std::to_string(c.ipoc)})) {
+        answerer.Stop();
+        Fail(csv->error());
+      }
+      ++n;
+    }
+    batch.clear();
+  };
+  const int64_t start = sg::RsiAnswerer::NowNs();
   int64_t last_rx = 0;
-  uint64_t n = 0, rejected = 0;
+  uint64_t telegrams = 0;
   while (!g_stop) {
-    const int64_t now = NowNs();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    write_pending();
+    const int64_t now = sg::RsiAnswerer::NowNs();
+    const uint64_t t = answerer.stats().telegrams;
+    if (t != telegrams) {
+      telegrams = t;
+      last_rx = now;
+    }
     if (seconds > 0 && now - start > static_cast<int64_t>(seconds * 1e9)) break;
     if (seconds <= 0 && last_rx && now - last_rx > 10'000'000'000LL) break;
-    pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, 100) <= 0) continue;
-    sockaddr_in from{};
-    socklen_t fl = sizeof(from);
-    const ssize_t len = recvfrom(fd, buf, sizeof(buf), 0, reinterpret_cast<sockaddr*>(&from), &fl);
-    if (len <= 0) continue;
-    if (!controller.empty() && from.sin_addr.s_addr != ctrl_addr.s_addr) continue;
-    if (rob.Parse(std::string_view(buf, static_cast<size_t>(len)), &tel, &reason) !=
-        sg::RsiReject::kNone) {
-      if (++rejected <= 5) std::fprintf(stderr, "sg-register: bad telegram: %s\n", reason.c_str());
-      continue;
-    }
-    if (sen.Build(zero, tel.ipoc, &answer, sg::RsiNotation::kAttributes, &reason))
-      sendto(fd, answer.data(), answer.size(), 0, reinterpret_cast<sockaddr*>(&from), fl);
-    last_rx = NowNs();
-    bool have = true;
-    for (int k : ist) have = have && tel.values.present[k];
-    if (!have) continue;
-    sg::PoseRow row;
-    row.t_ns = static_cast<uint64_t>(last_rx);
-    row.valid = true;
-    row.position_mm = {tel.values.num[ist[0]], tel.values.num[ist[1]], tel.values.num[ist[2]]};
-    const Eigen::Quaterniond q = sg::QuaternionFromAbc(
-        {tel.values.num[ist[3]], tel.values.num[ist[4]], tel.values.num[ist[5]]});
-    row.orientation = {q.w(), q.x(), q.y(), q.z()};
-    if (!csv->Write(row, {std::to_string(tel.ipoc)})) Fail(csv->error());
-    ++n;
   }
+  answerer.Stop();  // hands on the last samples
+  write_pending();
   if (!csv->Flush()) Fail(csv->error());
-  close(fd);
+  const sg::AnswerStats st = answerer.stats();
+  if (st.cycle_log_dropped)
+    std::fprintf(stderr, "sg-register: %llu telegrams not logged (the log fell behind)\n",
+                 static_cast<unsigned long long>(st.cycle_log_dropped));
   std::printf("%llu telegrams logged, %llu rejected\n", static_cast<unsigned long long>(n),
-              static_cast<unsigned long long>(rejected));
+              static_cast<unsigned long long>(st.rejected));
   return n ? 0 : 1;
 }
 
