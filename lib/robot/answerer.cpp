@@ -190,6 +190,7 @@ void RsiAnswerer::Start() {
       capture_ =
           RequireRsiCartesian(cfg_.send, s.capture_send, "SEND (capture_send, e.g. DEF_RIst)");
     status_field_ = s.status_output.empty() ? -1 : cfg_.receive.Find(s.status_output);
+    delay_field_ = cfg_.send.Find("Delay.D");
   } catch (const RsiConfigError& e) {
     throw AnswererError(AnswererError::kConfig, e.what());
   }
@@ -584,9 +585,16 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
   const BodyPose pose = cached_pose_;
   const int64_t pose_time = cached_pose_ns_;
 
+  // The controller's count of late cycles, when the configuration sends it.
+  const bool have_delay = delay_field_ >= 0 && tel.values.present[delay_field_] &&
+                          std::isfinite(tel.values.num[delay_field_]) &&
+                          tel.values.num[delay_field_] >= 0;
+  const uint64_t delay = have_delay ? uint64_t(tel.values.num[delay_field_]) : 0;
+
   std::unique_lock<std::mutex> lock(mu_);
   if (new_session) {
     guidance_.ResetSession();
+    hold_.Reset(guidance_.output());
     ++stats_.sessions;
     min_delta_ms_ = 0;
     dt_s_ = 0.004;
@@ -609,7 +617,16 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
     last_engage_input_ = in;
   }
 
+  // The previous answer missed its cycle: the controller holds an earlier correction, so the
+  // limiter steps on from that one (one cycle's worth, never two).
+  if (have_delay && !new_session) {
+    if (const Guidance::Output* held = hold_.OnTelegram(tel.ipoc, delay, min_delta_ms_)) {
+      guidance_.RestoreOutput(*held);
+      ++stats_.controller_late;
+    }
+  }
   const RKorr k = guidance_.Step(now, dt_s_, have_pose ? &pose : nullptr, pose_time, s.mode);
+  if (have_delay) hold_.Answered(tel.ipoc, delay, guidance_.output());
   const GuidanceState state = guidance_.state();
   stats_.state = state;
   stats_.correction = k;

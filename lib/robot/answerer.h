@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "robot/controller_hold.h"
 #include "robot/guidance.h"
 #include "rsi/rsi_config.h"
 #include "rsi/telegram.h"
@@ -79,10 +80,13 @@ struct AnswerStats {
   uint64_t telegrams = 0;   // valid <Rob> telegrams from the controller
   uint64_t answered = 0;    // answers sent
   uint64_t superseded = 0;  // valid telegrams not answered because a newer one was queued
-  uint64_t late = 0;        // answers sent later than one cycle after their telegram arrived
-  uint64_t ipoc_gaps = 0;   // IPOC advanced by more than one cycle (or went back) in a session
-  uint64_t rejected = 0;    // malformed / oversized / wrong-Type datagrams from the controller
-  uint64_t foreign = 0;     // datagrams from other addresses (ignored)
+  // Answers the controller counted late (its <Delay D> grew by more than the cycles left
+  // unanswered): the output went back to what the controller holds (lib/robot/controller_hold.h).
+  uint64_t controller_late = 0;
+  uint64_t late = 0;       // answers sent later than one cycle after their telegram arrived
+  uint64_t ipoc_gaps = 0;  // IPOC advanced by more than one cycle (or went back) in a session
+  uint64_t rejected = 0;   // malformed / oversized / wrong-Type datagrams from the controller
+  uint64_t foreign = 0;    // datagrams from other addresses (ignored)
   uint64_t send_errors = 0;
   uint64_t sessions = 0;
   // Each late answer by cause: most of its answer time was the host's (kernel receive -> read by
@@ -216,6 +220,8 @@ class RsiAnswerer {
 
   mutable std::mutex mu_;  // guards settings_, guidance_, stats_, engaged requests
   Guidance guidance_;
+  ControllerHold hold_;   // what the controller holds; answering thread only
+  int delay_field_ = -1;  // SEND's Delay.D (the controller's late count), -1: not configured
   AnswerStats stats_;
   // Answer time, 1 us bins, last bin = overflow. Written by the answering thread only, read
   // without mu_ (relaxed atomics), so statistics never hold the answering thread up.

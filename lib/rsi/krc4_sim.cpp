@@ -445,6 +445,7 @@ Krc4SimResult Krc4Sim::Run() {
     const int64_t real_minus_mono = RealNs() - NowNs();
     bool got = false;
     double answer_us = -1;
+    const bool lose = !opt_.lose_answer.empty() && opt_.lose_answer.Contains(k, rng);
     for (;;) {
       for (;;) {  // everything queued, without blocking
         sockaddr_in from{};
@@ -477,6 +478,8 @@ Krc4SimResult Krc4Sim::Run() {
             ++res.unknown_ipoc;
         } else if (got) {
           ++res.extra_answers;
+        } else if (lose) {
+          ++res.lost_answers;  // as if it never arrived: the cycle is late
         } else {
           got = true;
           answer_us = static_cast<double>(t_recv - t_sent) / 1000.0;
@@ -675,6 +678,7 @@ std::string FormatKrc4SimSummary(const Krc4SimOptions& o, const Krc4SimResult& r
     kv("foreign", r.foreign);
     kv("protocol_errors", r.protocol_errors);
     kv("dropped", r.dropped);
+    kv("lost_answers", r.lost_answers);
     kv("duplicated", r.duplicated);
     kv("reordered", r.reordered);
     kv("corrupted", r.corrupted);
@@ -706,7 +710,7 @@ std::string FormatKrc4SimSummary(const Krc4SimOptions& o, const Krc4SimResult& r
   s << "  telegrams  : " << r.sent << " sent; faults injected: " << r.dropped << " dropped, "
     << r.duplicated << " duplicated, " << r.reordered << " reordered, " << r.corrupted
     << " corrupted, " << r.burst_extra << " extra in bursts, " << r.ipoc_jumps << " IPOC jumps, "
-    << r.stalls << " stalls of this emulator\n";
+    << r.stalls << " stalls of this emulator, " << r.lost_answers << " answers lost\n";
   if (o.config.only_send) {
     s << "  answers    : ONLYSEND=TRUE, none expected\n";
   } else {

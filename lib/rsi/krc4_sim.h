@@ -85,6 +85,9 @@ struct Krc4SimOptions {
   std::vector<InputChange> inputs;  // scripted SEND inputs (e.g. the engage switch)
   // Faults, by cycle.
   CycleSet drop, duplicate, reorder, corrupt, burst, ipoc_jump;
+  // The sensor's answers of these cycles are lost on the way back (a datagram lost on the
+  // network): RSI counts the cycle late and holds, as for a late answer.
+  CycleSet lose_answer;
   // The emulator's own thread stalls for stall_ms before these cycles' telegrams, as on a loaded
   // host: the stalled cycles and those it then sends behind time are late_host, not the sensor's.
   CycleSet stall;
@@ -116,7 +119,7 @@ struct Krc4SimResult {
   std::string message;  // why it stopped (RSITimeout / protocol error / POSCORRMON / error)
   uint64_t cycles = 0;  // cycles run
   uint64_t sent = 0, dropped = 0, duplicated = 0, reordered = 0, corrupted = 0, burst_extra = 0,
-           ipoc_jumps = 0, stalls = 0;
+           ipoc_jumps = 0, stalls = 0, lost_answers = 0;
   uint64_t on_time = 0, late = 0, max_consecutive_late = 0;
   // Late cycles whose telegram this emulator itself sent half a cycle or more behind time (the
   // host's stall, which a real controller's IPO clock never has): counted in `late` and Delay,

@@ -28,11 +28,13 @@
  * same structure. Counters since start: telegrams, answered, late (answered more than one cycle
  * after the telegram's kernel receive time), ipoc-gaps, rejected (not answered: malformed,
  * oversized, wrong Type...), foreign (from an address other than `controller`), superseded (a
- * newer telegram was already waiting), sessions, send-errors, pose-fetch-slow, limited (cycles in
- * which a limit acted), cycle-log-dropped. rejected-REASON per reason (oversized, malformed,
- * wrong-root, wrong-type, no-ipoc, bad-ipoc, bad-value, duplicate, missing, unexpected) and
- * limit-NAME per limit (box, rotation, speed, accel, angular-speed, angular-accel, non-finite,
- * jerk, angular-jerk, unsafe). Answer time, kernel receive to sent (us): answer-p50-us,
+ * newer telegram was already waiting), controller-late (answers the controller counted late in
+ * its `<Delay>`: it held its previous correction, so the next answer steps on from that one,
+ * never two cycles' worth; needs DEF_Delay in SEND), sessions, send-errors, pose-fetch-slow,
+ * limited (cycles in which a limit acted), cycle-log-dropped. rejected-REASON per reason
+ * (oversized, malformed, wrong-root, wrong-type, no-ipoc, bad-ipoc, bad-value, duplicate, missing,
+ * unexpected) and limit-NAME per limit (box, rotation, speed, accel, angular-speed, angular-accel,
+ * non-finite, jerk, angular-jerk, unsafe). Answer time, kernel receive to sent (us): answer-p50-us,
  * answer-p99-us, answer-p999-us, answer-p9999-us, answer-max-us; its parts: wake-max-us (kernel
  * receive to read by the thread), pose-fetch-max-us. Also cycle-ms (the controller's cycle),
  * last-ipoc, realtime (SCHED_FIFO granted), memory-locked, cpu (the CPU the thread is pinned to,
@@ -156,6 +158,7 @@ enum {
   PROP_REJECTED,
   PROP_FOREIGN,
   PROP_SUPERSEDED,
+  PROP_CONTROLLER_LATE,
   PROP_LIMITED,
   PROP_ANSWER_P50,
   PROP_ANSWER_P99,
@@ -292,6 +295,10 @@ static const CounterProp kCounterProps[] = {
     {PROP_SUPERSEDED, "superseded",
      "Telegrams not answered because a newer one was queued or already answered (count)",
      &sg::AnswerStats::superseded},
+    {PROP_CONTROLLER_LATE, "controller-late",
+     "Answers the controller counted late (its Delay grew beyond the cycles left unanswered); "
+     "the next answer stepped on from the correction it held (count)",
+     &sg::AnswerStats::controller_late},
     {PROP_LIMITED, "limited",
      "Answered cycles in which a limit (box, rotation, speed, acceleration, jerk) acted (count)",
      &sg::AnswerStats::limited},
@@ -398,17 +405,18 @@ static GstStructure *gst_rsi_sink_stats_structure(const sg::AnswerStats &st) {
       "rsisink-stats", "telegrams", G_TYPE_UINT64, st.telegrams, "answered", G_TYPE_UINT64,
       st.answered, "late", G_TYPE_UINT64, st.late, "ipoc-gaps", G_TYPE_UINT64, st.ipoc_gaps,
       "rejected", G_TYPE_UINT64, st.rejected, "foreign", G_TYPE_UINT64, st.foreign, "superseded",
-      G_TYPE_UINT64, st.superseded, "sessions", G_TYPE_UINT64, st.sessions, "send-errors",
-      G_TYPE_UINT64, st.send_errors, "answer-p50-us", G_TYPE_DOUBLE, st.p50_us, "answer-p99-us",
-      G_TYPE_DOUBLE, st.p99_us, "answer-p999-us", G_TYPE_DOUBLE, st.p999_us, "answer-max-us",
-      G_TYPE_DOUBLE, st.max_us, "cycle-ms", G_TYPE_DOUBLE, st.cycle_ms, "wake-max-us",
-      G_TYPE_DOUBLE, st.wake_max_us, "pose-fetch-max-us", G_TYPE_DOUBLE, st.pose_fetch_max_us,
-      "pose-fetch-slow", G_TYPE_UINT64, st.pose_fetch_slow, "last-ipoc", G_TYPE_UINT64,
-      st.last_ipoc, "realtime", G_TYPE_BOOLEAN, st.realtime, "state", G_TYPE_STRING,
-      sg::GuidanceStateName(st.state), "x", G_TYPE_DOUBLE, st.correction.x, "y", G_TYPE_DOUBLE,
-      st.correction.y, "z", G_TYPE_DOUBLE, st.correction.z, "a", G_TYPE_DOUBLE, st.correction.a,
-      "b", G_TYPE_DOUBLE, st.correction.b, "c", G_TYPE_DOUBLE, st.correction.c, "limited",
-      G_TYPE_UINT64, st.limited, "cycle-log-dropped", G_TYPE_UINT64, st.cycle_log_dropped, NULL);
+      G_TYPE_UINT64, st.superseded, "controller-late", G_TYPE_UINT64, st.controller_late,
+      "sessions", G_TYPE_UINT64, st.sessions, "send-errors", G_TYPE_UINT64, st.send_errors,
+      "answer-p50-us", G_TYPE_DOUBLE, st.p50_us, "answer-p99-us", G_TYPE_DOUBLE, st.p99_us,
+      "answer-p999-us", G_TYPE_DOUBLE, st.p999_us, "answer-max-us", G_TYPE_DOUBLE, st.max_us,
+      "cycle-ms", G_TYPE_DOUBLE, st.cycle_ms, "wake-max-us", G_TYPE_DOUBLE, st.wake_max_us,
+      "pose-fetch-max-us", G_TYPE_DOUBLE, st.pose_fetch_max_us, "pose-fetch-slow", G_TYPE_UINT64,
+      st.pose_fetch_slow, "last-ipoc", G_TYPE_UINT64, st.last_ipoc, "realtime", G_TYPE_BOOLEAN,
+      st.realtime, "state", G_TYPE_STRING, sg::GuidanceStateName(st.state), "x", G_TYPE_DOUBLE,
+      st.correction.x, "y", G_TYPE_DOUBLE, st.correction.y, "z", G_TYPE_DOUBLE, st.correction.z,
+      "a", G_TYPE_DOUBLE, st.correction.a, "b", G_TYPE_DOUBLE, st.correction.b, "c", G_TYPE_DOUBLE,
+      st.correction.c, "limited", G_TYPE_UINT64, st.limited, "cycle-log-dropped", G_TYPE_UINT64,
+      st.cycle_log_dropped, NULL);
   // Late answers by cause, the sink's own time, the thread's real-time set-up.
   gst_structure_set(s, "late-host", G_TYPE_UINT64, st.late_host, "late-sink", G_TYPE_UINT64,
                     st.late_sink, "late-sink-preempted", G_TYPE_UINT64, st.late_sink_preempted,

@@ -213,12 +213,13 @@ GST_START_TEST(test_closed_loop_and_occlusion) {
   ck_assert_msg(r.hold_speed_mm_s >= 0 && r.hold_speed_mm_s < 2.0,
                 "robot speed %.2f mm/s at the end of the hidden window", r.hold_speed_mm_s);
   // ... and never jumped: no cycle moved more than the speed limit allows (250 mm/s x 4 ms =
-  // 1 mm), plus the catch-up after late cycles (the controller held the last correction for
-  // them; a busy machine makes a few). A jump would be the distance the marker moved while
-  // hidden (~100 mm).
-  const double step_bound = 1.0 * (r.max_late_run + 1) * 1.25 + 0.25;
-  ck_assert_msg(r.max_step_mm < step_bound, "largest step %.3f mm (bound %.2f)", r.max_step_mm,
-                step_bound);
+  // 1 mm; the robot model's drive response may overshoot a step by a quarter), late cycles
+  // included: the controller held its last correction through them, and rsisink, reading that
+  // from Delay, steps on from the held one (the bound no longer grows with the late run). A
+  // jump would be the distance the marker moved while hidden (~100 mm).
+  const double step_bound = 1.0 * 1.25 + 0.25;
+  ck_assert_msg(r.max_step_mm < step_bound, "largest step %.3f mm (bound %.2f, %d late in a row)",
+                r.max_step_mm, step_bound, int(r.max_late_run));
   ck_assert_msg(r.max_step_after_hide_mm < step_bound, "step after the occlusion %.3f mm",
                 r.max_step_after_hide_mm);
 }

@@ -20,13 +20,15 @@ static void CheckProtocol(const sg::RobotDemoReport& r, uint64_t cycles, bool fa
   // First, so that a failing run shows its figures.
   std::printf(
       "%llu cycles: %llu on time, %llu late (%llu sent behind time by the emulator, max %llu in "
-      "a row), %llu late answers; rsisink: %llu telegrams, %llu superseded, %llu late by its "
-      "clock; emulator %s, rsisink %s\n",
+      "a row), %llu late answers, %llu lost; rsisink: %llu telegrams, %llu superseded, %llu "
+      "late by its clock, %llu reported late; emulator %s, rsisink %s\n",
       (unsigned long long)r.sim.cycles, (unsigned long long)r.sim.on_time,
       (unsigned long long)r.sim.late, (unsigned long long)r.sim.late_host,
       (unsigned long long)r.sim.max_consecutive_late, (unsigned long long)r.sim.stale_answers,
-      (unsigned long long)r.telegrams, (unsigned long long)r.superseded, (unsigned long long)r.late,
-      r.sim.realtime_note.c_str(), r.rsisink_realtime ? "SCHED_FIFO" : "normal scheduling");
+      (unsigned long long)r.sim.lost_answers, (unsigned long long)r.telegrams,
+      (unsigned long long)r.superseded, (unsigned long long)r.late,
+      (unsigned long long)r.controller_late, r.sim.realtime_note.c_str(),
+      r.rsisink_realtime ? "SCHED_FIFO" : "normal scheduling");
   ck_assert_msg(r.error.empty(), "%s", r.error.c_str());
   ck_assert_msg(r.sim.stop == sg::Krc4SimStop::kDone, "emulator stopped: %s",
                 r.sim.message.c_str());
@@ -42,6 +44,21 @@ static void CheckProtocol(const sg::RobotDemoReport& r, uint64_t cycles, bool fa
   ck_assert_uint_eq(r.rejected, r.sim.corrupted);
   // rsisink answered every telegram it did not skip for a newer one.
   ck_assert_uint_eq(r.answered + r.superseded, r.telegrams);
+  // Every late cycle has its cause: a telegram lost, rejected or never answered (superseded),
+  // or an answer the controller counted late (lost, or late on this machine), which rsisink
+  // read from the next telegram's Delay; only the last cycle's verdict comes in no telegram.
+  // (Duplicated, reordered and burst telegrams are superseded without a late cycle of their own.)
+  if (r.sim.duplicated == 0 && r.sim.reordered == 0 && r.sim.burst_extra == 0) {
+    const uint64_t explained = r.sim.dropped + r.rejected + r.superseded + r.controller_late;
+    ck_assert_msg(explained <= r.sim.late && r.sim.late <= explained + 1,
+                  "%llu late cycles; %llu dropped + %llu rejected + %llu superseded + %llu "
+                  "reported late",
+                  (unsigned long long)r.sim.late, (unsigned long long)r.sim.dropped,
+                  (unsigned long long)r.rejected, (unsigned long long)r.superseded,
+                  (unsigned long long)r.controller_late);
+  } else {
+    ck_assert_uint_le(r.sim.dropped + r.rejected + r.controller_late, r.sim.late);
+  }
   if (!faults) {
     // Every telegram means every telegram: every cycle got its answer, on time or late, except
     // those rsisink skipped because a newer telegram was already queued (it answers the newest),
@@ -71,11 +88,22 @@ static void CheckEndPose(const std::array<double, 6>& pose, double tol) {
     SG_ASSERT_NEAR(std::remainder(pose[i] - want[i], 360.0), 0.0, tol);
 }
 
+// With answers lost on the way back (every 37th: RSI holds the previous correction and counts
+// the cycle in Delay) and telegrams lost on the way out (every 53rd: never answered), as a
+// lossy link does.
 GST_START_TEST(test_follows_the_pose_stream) {
   sg::RobotDemoOptions o = Options();
   o.seconds = 10.4;  // 2,600 cycles at 4 ms
+  o.sim_setup = [](sg::Krc4SimOptions* so) {
+    so->lose_answer = sg::CycleSet::Parse("%37");
+    so->drop = sg::CycleSet::Parse("%53");
+    so->timeout = 1000;  // ~120 late cycles by design; RSITimeout is not the point
+  };
   const sg::RobotDemoReport r = sg::RunRobotDemo(o);
-  CheckProtocol(r, 2600);
+  CheckProtocol(r, 2600, true);
+  ck_assert_uint_ge(r.sim.lost_answers, 2600 / 37 - 1);
+  ck_assert_uint_ge(r.sim.dropped, 2600 / 53 - 1);
+  ck_assert_uint_ge(r.controller_late, r.sim.lost_answers);
   // The robot ends where the pose stream commands: 60/-40/-50 mm in the camera frame is
   // 50/60/40 mm in base; 10 deg about camera y is A = -10.
   SG_ASSERT_NEAR(r.commanded[0], 50, 1e-9);
@@ -85,9 +113,10 @@ GST_START_TEST(test_follows_the_pose_stream) {
   for (int i = 0; i < 6; ++i) SG_ASSERT_NEAR(r.sim.final_pose[i], r.expected_pose[i], 0.01);
   CheckEndPose(r.sim.final_pose, 0.01);
   ck_assert_uint_eq(r.sim.clamped_cycles, 0);
-  // Within the speed limit: one cycle's step at most, doubled only after late cycles (HOLDON).
-  ck_assert_msg(r.max_step_mm <= 1.0 * (1 + r.sim.max_consecutive_late) + 1e-6, "step %g mm",
-                r.max_step_mm);
+  // Within the speed limit: one cycle's step at most, after late cycles too (the next answer
+  // steps on from the correction the controller held).
+  ck_assert_msg(r.max_step_mm <= 1.0 + 1e-6, "step %g mm (%llu in a row late at most)",
+                r.max_step_mm, (unsigned long long)r.sim.max_consecutive_late);
   ck_assert_str_eq(r.state.c_str(), "tracking");
 }
 GST_END_TEST;
@@ -138,22 +167,22 @@ GST_START_TEST(test_faults_from_the_controller_side) {
 GST_END_TEST;
 
 GST_START_TEST(test_relative_mode) {
-  // #RELATIVE with HOLDON=0: the robot sums the increments. An increment the controller got late
-  // is lost (RSI resets it to 0), so the end pose may miss by one cycle's step per late cycle.
+  // #RELATIVE with HOLDON=0: the robot sums the increments, and RSI drops the increment of a late
+  // cycle. rsisink reads the late cycles from Delay and sends the lost increment again with the
+  // next one, so the robot still ends at the commanded pose (without that, every 41st answer
+  // lost left it short by the steps lost: 1.2 mm here).
   sg::RobotDemoOptions o = Options();
   o.config = SgSourcePath("rsi/sensorguide-relative.xml");
   o.relative = true;
   o.seconds = 5;
+  o.sim_setup = [](sg::Krc4SimOptions* so) { so->lose_answer = sg::CycleSet::Parse("%41"); };
   const sg::RobotDemoReport r = sg::RunRobotDemo(o);
-  CheckProtocol(r, 1250);
-  double err = 0;
-  for (int i = 0; i < 3; ++i)
-    err += (r.sim.final_pose[i] - r.expected_pose[i]) * (r.sim.final_pose[i] - r.expected_pose[i]);
-  err = std::sqrt(err);
-  ck_assert_msg(err <= 1.0 * double(r.sim.late) + 0.01, "end pose off by %g mm, %llu late cycles",
-                err, (unsigned long long)r.sim.late);
-  if (r.sim.late == 0)
-    for (int i = 3; i < 6; ++i) SG_ASSERT_NEAR(r.sim.final_pose[i], r.expected_pose[i], 0.01);
+  CheckProtocol(r, 1250, true);
+  ck_assert_uint_ge(r.sim.lost_answers, 1250 / 41 - 1);
+  ck_assert_uint_ge(r.controller_late, r.sim.lost_answers);
+  for (int i = 0; i < 6; ++i) SG_ASSERT_NEAR(r.sim.final_pose[i], r.expected_pose[i], 0.01);
+  CheckEndPose(r.sim.final_pose, 0.01);
+  ck_assert_msg(r.max_step_mm <= 1.0 + 1e-6, "step %g mm", r.max_step_mm);
 }
 GST_END_TEST;
 

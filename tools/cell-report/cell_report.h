@@ -62,7 +62,7 @@ struct CellReport {
   size_t poses_views_disagree = 0;  // rejected by stereotriangulate's consistency gate
   // Robot (krc4-sim).
   size_t cycles = 0, answers_ok = 0, answers_late = 0;
-  size_t max_late_run = 0;  // most late cycles in a row (the robot then catches up in one)
+  size_t max_late_run = 0;  // most late cycles in a row (the controller held its correction)
   Percentiles answer_us;
   std::vector<double> answer_us_all;
   int64_t engage_ns = -1;     // first cycle with the engage input set

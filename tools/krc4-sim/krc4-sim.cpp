@@ -88,6 +88,8 @@ Fault injection (SET: "10,20-25" cycles and ranges, "%50" every 50th cycle, "p0.
   --corrupt SET          send damaged telegrams (truncated, wrong Type, non-numeric value,
                          no IPOC, random bytes, in turn)
   --burst SET            first re-send the previous telegrams, then the current one
+  --lose-answer SET      lose the sensor's answers of these cycles on the way back (RSI
+                         counts them late and holds)
   --burst-size N         telegrams in a burst including the current one (default 4)
   --ipoc-jump SET        advance IPOC by an extra --ipoc-jump-ms at these cycles
   --ipoc-jump-ms MS      size of an IPOC jump (default 1000)
@@ -212,6 +214,7 @@ int main(int argc, char** argv) {
     kReorder,
     kCorrupt,
     kBurst,
+    kLoseAnswer,
     kBurstSize,
     kJump,
     kJumpMs,
@@ -260,6 +263,7 @@ int main(int argc, char** argv) {
                                 {"reorder", 1, nullptr, kReorder},
                                 {"corrupt", 1, nullptr, kCorrupt},
                                 {"burst", 1, nullptr, kBurst},
+                                {"lose-answer", 1, nullptr, kLoseAnswer},
                                 {"burst-size", 1, nullptr, kBurstSize},
                                 {"ipoc-jump", 1, nullptr, kJump},
                                 {"ipoc-jump-ms", 1, nullptr, kJumpMs},
@@ -442,6 +446,9 @@ int main(int argc, char** argv) {
         break;
       case kBurst:
         o.burst = Set(a, name);
+        break;
+      case kLoseAnswer:
+        o.lose_answer = Set(a, name);
         break;
       case kBurstSize:
         o.burst_size = static_cast<int>(Count(a, name));

@@ -141,6 +141,7 @@ RobotDemoReport RunRobotDemo(const RobotDemoOptions& o) {
     gst_structure_get_uint64(st, "late", &r.late);
     gst_structure_get_uint64(st, "rejected", &r.rejected);
     gst_structure_get_uint64(st, "superseded", &r.superseded);
+    gst_structure_get_uint64(st, "controller-late", &r.controller_late);
     gst_structure_get_uint64(st, "ipoc-gaps", &r.ipoc_gaps);
     gst_structure_get_double(st, "answer-p50-us", &r.p50_us);
     gst_structure_get_double(st, "answer-p99-us", &r.p99_us);
@@ -226,9 +227,10 @@ std::string FormatRobotDemoReport(const RobotDemoOptions& o, const RobotDemoRepo
   s.precision(3);
   s << FormatKrc4SimSummary(r.sim_options, r.sim, false);
   s << "rsisink: " << r.telegrams << " telegrams, " << r.answered << " answered, " << r.late
-    << " late by its own clock, " << r.superseded << " superseded, " << r.rejected << " rejected, "
-    << r.ipoc_gaps << " IPOC gaps; answer time (receive -> sent) p50 " << r.p50_us << " us, p99 "
-    << r.p99_us << " us, p99.9 " << r.p999_us << " us, max " << r.max_us
+    << " late by its own clock, " << r.superseded << " superseded, " << r.controller_late
+    << " reported late by the controller, " << r.rejected << " rejected, " << r.ipoc_gaps
+    << " IPOC gaps; answer time (receive -> sent) p50 " << r.p50_us << " us, p99 " << r.p99_us
+    << " us, p99.9 " << r.p999_us << " us, max " << r.max_us
     << " us (of which kernel receive -> read max " << r.wake_max_us << " us); pose fetch max "
     << r.pose_fetch_max_us << " us (" << r.pose_fetch_slow << " over 1 ms); "
     << (r.rsisink_realtime ? "SCHED_FIFO" : "not real-time") << "; state " << r.state << "\n";

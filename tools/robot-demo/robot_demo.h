@@ -40,6 +40,7 @@ struct RobotDemoReport {
   Krc4SimResult sim;
   // rsisink's own view.
   uint64_t telegrams = 0, answered = 0, late = 0, rejected = 0, superseded = 0, ipoc_gaps = 0;
+  uint64_t controller_late = 0;  // answers the controller counted late (rsisink's view of Delay)
   double p50_us = 0, p99_us = 0, p999_us = 0, max_us = 0;
   double pose_fetch_max_us = 0, wake_max_us = 0;
   uint64_t pose_fetch_slow = 0;
