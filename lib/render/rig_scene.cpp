@@ -12,7 +12,7 @@
 #include "geometry/calibration.h"
 #include "render/frame_stamp.h"
 #include "render/renderer.h"
-#include "render/trajectory.h"
+#include "render/rig_model.h"
 
 namespace sg {
 namespace {
@@ -31,18 +31,16 @@ RigScene::RigScene(const RigSceneOptions& options)
   period_ns_ = static_cast<uint64_t>(std::llround(1e9 / options.fps));
   if (options.scene == "marker") {
     const StereoCalibration calib = LoadStereoCalibration(options.calibration);
-    const Body body = LoadBody(options.body);
-    trajectory_ = MakeTrajectory(options.trajectory, MakeTrajectoryFrame(calib, body));
+    model_ = std::make_unique<RigModel>(calib, LoadBody(options.body), options.trajectory);
     RenderOptions ro;
     ro.noise_sigma = options.noise_sigma;
     ro.seed = options.seed;
     ro.supersample = options.supersample;
     for (int c = 0; c < 2; ++c)
-      renderer_[c] = std::make_unique<CameraRenderer>(
-          calib, c ? CameraSide::kRight : CameraSide::kLeft, body, ro);
+      renderer_[c] = model_->MakeRenderer(c ? CameraSide::kRight : CameraSide::kLeft, ro);
     width_ = calib.image_width;
     height_ = calib.image_height;
-    const int64_t repeat = trajectory_->period_ns();
+    const int64_t repeat = model_->period_ns();
     const int64_t per = static_cast<int64_t>(period_ns_);
     if (repeat > 0 && repeat % per == 0 && repeat / per <= kMaxPeriodFrames)
       period_frames_ = repeat / per;
@@ -51,6 +49,7 @@ RigScene::RigScene(const RigSceneOptions& options)
   }
   for (const auto& h : options.hidden)
     if (!(h.second > h.first)) throw std::runtime_error("fake rig: empty hidden window");
+  if (model_) model_->set_hidden(TimeWindowsFromSeconds(options.hidden));
   if (!options.truth_path.empty())
     truth_ = std::make_unique<PoseCsvWriter>(
         options.truth_path, std::vector<std::string>{"frame", "t_traj_ns", "mono_ns", "skipped"});
@@ -139,7 +138,7 @@ bool RigScene::Cached(int camera, int64_t frame) const {
 }
 
 bool RigScene::HiddenInstant(int64_t frame) const {
-  return Hidden(static_cast<double>(frame) * static_cast<double>(period_ns_) * 1e-9);
+  return model_->Hidden(frame * static_cast<int64_t>(period_ns_));
 }
 
 bool RigScene::all_rendered() const {
@@ -159,7 +158,7 @@ void RigScene::Store(int camera, int64_t frame, bool render, bool advance) {
   Rendered& r = rendered_[camera];
   cv::Rect region;
   if (render) {
-    const BodyPose pose = trajectory_->At(TrajectoryNs(frame));
+    const BodyPose pose = model_->Pose(TrajectoryNs(frame));
     renderer_[camera]->RenderClean(&pose, r.work.data(), static_cast<size_t>(width_));
     region = renderer_[camera]->last_region();
   }
@@ -182,12 +181,6 @@ void RigScene::Store(int camera, int64_t frame, bool render, bool advance) {
     if (advance) r.upto = std::max(r.upto, frame);
   }
   r.ready.notify_all();
-}
-
-bool RigScene::Hidden(double t_s) const {
-  for (const auto& h : options_.hidden)
-    if (t_s >= h.first && t_s < h.second) return true;
-  return false;
 }
 
 bool RigScene::Draw(int camera, uint64_t camera_time_ns, uint8_t* pixels, int width, int height,
@@ -276,15 +269,9 @@ void RigScene::NoteTruth(int64_t frame, int camera, bool skipped, uint64_t expos
 void RigScene::WriteTruth(int64_t frame, const PendingTruth& p) {
   last_truth_frame_ = std::max(last_truth_frame_, frame);
   const uint64_t t_ns = static_cast<uint64_t>(frame) * period_ns_;
-  PoseRow row;
-  row.t_ns = epoch_ns_ + t_ns;
-  row.valid = trajectory_ && !HiddenInstant(frame);
-  if (trajectory_) {
-    const BodyPose pose = trajectory_->At(TrajectoryNs(frame));
-    row.position_mm = {pose.position_mm.x(), pose.position_mm.y(), pose.position_mm.z()};
-    row.orientation = {pose.orientation.w(), pose.orientation.x(), pose.orientation.y(),
-                       pose.orientation.z()};
-  }
+  // The pattern scene has no pose: its rows are invalid.
+  const PoseRow row = RigModel::TruthRow(epoch_ns_ + t_ns, model_ && !HiddenInstant(frame),
+                                         model_ ? model_->Pose(TrajectoryNs(frame)) : BodyPose());
   // skipped: bit 0 left, bit 1 right (that camera's frame of this instant was not sent).
   if (!truth_->Write(row, {std::to_string(frame), std::to_string(t_ns), std::to_string(p.mono_ns),
                            std::to_string(p.skipped)}) &&

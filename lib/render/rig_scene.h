@@ -1,6 +1,8 @@
 // What the fake GigE stereo rig draws: both cameras of the calibrated pair on one trajectory clock.
-// Pure C++ (no Aravis, no GLib), shared by the fake-rig tool (GigE cameras in network namespaces),
-// sg-run's in-process fallback (Aravis "Fake" interface) and the cell tests.
+// The scene and its cameras are a RigModel (rig_model.h, as for virtualrigsrc's camera); this adds
+// the cameras' clock, render workers and the period cache. Pure C++ (no Aravis, no GLib), shared
+// by the fake-rig tool (GigE cameras in network namespaces), sg-run's in-process fallback (Aravis
+// "Fake" interface) and the cell tests.
 #pragma once
 
 #include <atomic>
@@ -18,7 +20,7 @@ namespace sg {
 
 class PoseCsvWriter;
 class CameraRenderer;
-class Trajectory;
+class RigModel;
 
 struct RigSceneOptions {
   // "marker": lib/render's view of the marker body moving along `trajectory`;
@@ -99,7 +101,6 @@ class RigScene {
   std::string truth_error() const;
 
  private:
-  bool Hidden(double t_s) const;
   bool HiddenInstant(int64_t frame) const;
   void RenderLoop(int camera);
   uint64_t NowNs() const;
@@ -137,7 +138,7 @@ class RigScene {
   int width_, height_;
   uint64_t period_ns_;
   int64_t period_frames_ = 0;
-  std::unique_ptr<Trajectory> trajectory_;
+  std::unique_ptr<RigModel> model_;  // the marker scene's
   std::unique_ptr<CameraRenderer> renderer_[2];
   mutable std::mutex mutex_;
   std::atomic<uint64_t> epoch_ns_{0};

@@ -31,12 +31,6 @@ TimeWindows ParseTimeWindowsMs(const std::string& spec) {
   return out;
 }
 
-bool InWindows(const TimeWindows& w, int64_t t) {
-  for (const auto& [a, b] : w)
-    if (t >= a && t < b) return true;
-  return false;
-}
-
 const std::vector<std::string>& VirtualRigCamera::TruthExtraColumns() {
   static const std::vector<std::string> cols = {"frame", "visible"};
   return cols;
@@ -45,26 +39,17 @@ const std::vector<std::string>& VirtualRigCamera::TruthExtraColumns() {
 VirtualRigCamera::VirtualRigCamera(const VirtualRigSettings& s) {
   if (s.calibration.empty())
     throw VirtualRigError("no calibration file given (property 'calibration')");
-  calib_ = LoadStereoCalibration(s.calibration);
-  if (!s.board.empty()) {
-    const BoardSpec board = ParseBoardSpec(s.board);
-    const auto corners = BoardCorners(board);
-    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-    for (const auto& c : corners) centre += c;
-    centre /= static_cast<double>(corners.size());
-    handle_from_body_.translation() = -centre;
-    // printed face toward -z, board y down
-    trajectory_ = MakeTrajectory(
-        s.trajectory,
-        MakeTrajectoryFrame(calib_, -Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitY()));
-    renderer_ = std::make_unique<CameraRenderer>(calib_, s.camera, board, s.render);
-  } else {
-    const Body body = s.body.empty() ? SingleMarkerBody(s.marker_id, s.marker_size_mm, s.dictionary)
-                                     : LoadBody(s.body);
-    trajectory_ = MakeTrajectory(s.trajectory, MakeTrajectoryFrame(calib_, body));
-    renderer_ = std::make_unique<CameraRenderer>(calib_, s.camera, body, s.render);
-  }
-  hidden_ = ParseTimeWindowsMs(s.occlusion);
+  const StereoCalibration calib = LoadStereoCalibration(s.calibration);
+  if (!s.board.empty())
+    rig_ = std::make_unique<RigModel>(calib, ParseBoardSpec(s.board), s.trajectory);
+  else
+    rig_ = std::make_unique<RigModel>(
+        calib,
+        s.body.empty() ? SingleMarkerBody(s.marker_id, s.marker_size_mm, s.dictionary)
+                       : LoadBody(s.body),
+        s.trajectory);
+  renderer_ = rig_->MakeRenderer(s.camera, s.render);
+  rig_->set_hidden(ParseTimeWindowsMs(s.occlusion));
   if (!s.truth_location.empty())
     truth_ = std::make_unique<PoseCsvWriter>(s.truth_location, TruthExtraColumns());
 }
@@ -76,10 +61,15 @@ int VirtualRigCamera::height() const { return renderer_->height(); }
 
 VirtualRigCamera::Frame VirtualRigCamera::At(int64_t t_ns) const {
   Frame f;
-  f.pose = trajectory_->At(t_ns);
-  // a board: the trajectory moves its centre
-  f.pose.position_mm = f.pose.Isometry() * handle_from_body_.translation();
-  f.visible = !InWindows(hidden_, t_ns);
+  f.pose = rig_->Pose(t_ns);
+  // A body's position through the identity offset, as this camera has always computed it:
+  // p + R * 0 is p, but for a coordinate that is exactly -0 (a csv: trajectory's row), which
+  // becomes +0 in the truth (RigScene keeps it -0).
+  if (!rig_->board()) {
+    const Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    f.pose.position_mm = f.pose.Isometry() * origin;
+  }
+  f.visible = !rig_->Hidden(t_ns);
   return f;
 }
 
@@ -88,12 +78,10 @@ VirtualRigCamera::Frame VirtualRigCamera::Render(uint64_t frame_index, int64_t t
   const Frame f = At(t_ns);
   renderer_->Render(f.visible ? &f.pose : nullptr, frame_index, dst, stride);
   if (truth_) {
-    PoseRow row;
-    row.t_ns = static_cast<uint64_t>(t_ns);
-    row.valid = true;  // the truth is known even while the marker is hidden
-    row.position_mm = {f.pose.position_mm.x(), f.pose.position_mm.y(), f.pose.position_mm.z()};
-    const Eigen::Quaterniond q = f.pose.orientation.normalized();
-    row.orientation = {q.w(), q.x(), q.y(), q.z()};
+    BodyPose truth = f.pose;
+    truth.orientation = f.pose.orientation.normalized();
+    // valid: the truth is known even while the marker is hidden
+    const PoseRow row = RigModel::TruthRow(static_cast<uint64_t>(t_ns), true, truth);
     if (!truth_->Write(row, {std::to_string(frame_index), f.visible ? "1" : "0"}))
       throw VirtualRigError("cannot write the ground truth: " + truth_->error());
   }

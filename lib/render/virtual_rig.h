@@ -1,6 +1,7 @@
-// One camera of the virtual rig: calibration + marker body + trajectory + renderer + ground
-// truth, frame by frame. The logic behind the virtualrigsrc element (plugins/virtualrig), also
-// usable on its own (two of them on one trajectory make a synchronised stereo pair).
+// One camera of the virtual rig, frame by frame: the element's settings loaded into a RigModel
+// (calibration, marker body or board, trajectory, occlusion; rig_model.h), one renderer and the
+// ground truth. The logic behind the virtualrigsrc element (plugins/virtualrig), also usable on
+// its own (two of them on one trajectory make a synchronised stereo pair).
 #pragma once
 
 #include <cstdint>
@@ -12,6 +13,7 @@
 
 #include "core/error.h"
 #include "render/renderer.h"
+#include "render/rig_model.h"
 #include "render/trajectory.h"
 
 namespace sg {
@@ -27,11 +29,9 @@ class VirtualRigError : public Error {
       : Error(category, what, os_error) {}
 };
 
-// Time windows [start, end) in ns in which the marker is hidden.
-using TimeWindows = std::vector<std::pair<int64_t, int64_t>>;
-// "START-END[,START-END...]" in ms (e.g. "9000-10000"); "" = none. Throws VirtualRigError.
+// "START-END[,START-END...]" in ms (e.g. "9000-10000"); "" = none (TimeWindows: rig_model.h).
+// Throws VirtualRigError.
 TimeWindows ParseTimeWindowsMs(const std::string& spec);
-bool InWindows(const TimeWindows& w, int64_t t_ns);
 
 struct VirtualRigSettings {
   CameraSide camera = CameraSide::kLeft;
@@ -58,7 +58,7 @@ class VirtualRigCamera {
 
   int width() const;
   int height() const;
-  const StereoCalibration& calibration() const { return calib_; }
+  const StereoCalibration& calibration() const { return rig_->calibration(); }
 
   struct Frame {
     BodyPose pose;         // body -> left camera at the exposure time
@@ -75,12 +75,9 @@ class VirtualRigCamera {
   static const std::vector<std::string>& TruthExtraColumns();
 
  private:
-  StereoCalibration calib_;
-  std::unique_ptr<Trajectory> trajectory_;
+  std::unique_ptr<RigModel> rig_;
   std::unique_ptr<CameraRenderer> renderer_;
   std::unique_ptr<PoseCsvWriter> truth_;
-  TimeWindows hidden_;
-  Eigen::Isometry3d handle_from_body_ = Eigen::Isometry3d::Identity();  // board: centre offset
 };
 
 }  // namespace sg
