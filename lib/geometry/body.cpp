@@ -77,7 +77,13 @@ namespace {
   throw BodyError(source + ": " + what, category, os_error);
 }
 
-Eigen::Vector3d ReadTriple(const cv::FileNode& n, const char* key, const std::string& where) {
+// A body is hand-held: offsets beyond 10 m, angles beyond two turns or markers larger than 10 m
+// are typing errors, and far larger ones overflow on the way to radians or corners (a fuzz_yaml
+// finding: abc 1e308 made a NaN rotation).
+constexpr double kMaxBodyMm = 10000, kMaxAngleDeg = 720;
+
+Eigen::Vector3d ReadTriple(const cv::FileNode& n, const char* key, double limit,
+                           const std::string& where) {
   cv::FileNode v = n[key];
   if (v.empty()) return Eigen::Vector3d::Zero();
   if (!v.isSeq() || v.size() != 3) throw BodyError(where + ": '" + key + "' must be [a, b, c]");
@@ -85,7 +91,9 @@ Eigen::Vector3d ReadTriple(const cv::FileNode& n, const char* key, const std::st
   for (int i = 0; i < 3; ++i) {
     if (!v[i].isReal() && !v[i].isInt()) throw BodyError(where + ": '" + key + "' not numeric");
     out[i] = static_cast<double>(v[i]);
-    if (!std::isfinite(out[i])) throw BodyError(where + ": '" + key + "' not finite");
+    if (!(std::fabs(out[i]) <= limit))
+      throw BodyError(where + ": '" + key + "' must be finite and within +-" +
+                      std::to_string(int(limit)) + (key[0] == 'a' ? " deg" : " mm"));
   }
   return out;
 }
@@ -115,11 +123,12 @@ Body BodyFrom(const cv::FileStorage& fs, const std::string& path) {
     BodyMarker m;
     m.id = static_cast<int>(n["id"]);
     m.size_mm = static_cast<double>(n["size"]);
-    if (!(m.size_mm > 0) || !std::isfinite(m.size_mm))
-      throw BodyError(where + ": 'size' must be positive (mm)");
+    if (!(m.size_mm > 0) || !(m.size_mm <= kMaxBodyMm))
+      throw BodyError(where + ": 'size' must be positive and at most 10000 (mm)");
     if (!ids.insert(m.id).second)
       throw BodyError(where + ": duplicate marker id " + std::to_string(m.id));
-    Eigen::Vector3d xyz = ReadTriple(n, "xyz", where), abc = ReadTriple(n, "abc", where);
+    const Eigen::Vector3d xyz = ReadTriple(n, "xyz", kMaxBodyMm, where),
+                          abc = ReadTriple(n, "abc", kMaxAngleDeg, where);
     m.body_from_marker.linear() = RotationFromAbc({abc[0], abc[1], abc[2]});
     m.body_from_marker.translation() = xyz;
     b.markers.push_back(m);

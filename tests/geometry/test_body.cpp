@@ -53,6 +53,14 @@ GST_START_TEST(test_bad_bodies) {
   expect("markers:\n  - { id: 1, size: -4 }\n", "positive");
   expect("markers:\n  - { id: 1, size: 4 }\n  - { id: 1, size: 5 }\n", "duplicate marker id 1");
   expect("markers:\n  - { id: 1, size: 4, xyz: [1, 2] }\n", "'xyz'");
+  // Out of any hand-held range, and overflowing on the way to radians (a fuzz_yaml finding:
+  // abc 1e308 gave a NaN rotation) or to the corners.
+  expect("markers:\n  - { id: 1, size: 4, abc: [1.e+308, 0, 0] }\n",
+         "'abc' must be finite and within +-720 deg");
+  expect("markers:\n  - { id: 1, size: 4, xyz: [0, 2.e+4, 0] }\n",
+         "'xyz' must be finite and within +-10000 mm");
+  expect("markers:\n  - { id: 1, size: 1.e+300 }\n", "at most 10000");
+  expect("markers:\n  - { id: 1, size: .nan }\n", "positive");
   try {
     sg::LoadBody(dir + "/none.yml");
     ck_abort_msg("missing file accepted");
