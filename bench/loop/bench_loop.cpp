@@ -61,7 +61,7 @@ int64_t MonoNs() {
 struct Case {
   std::string trajectory;  // figure8 / hand
   double peak_mm_s = 0;
-  bool seed = false;
+  bool seed_baseline = false;
 };
 
 struct Outcome {
@@ -118,7 +118,7 @@ Outcome RunCase(const Case& c, double seconds, const std::string& dir) {
   const std::string desc = std::string(
                                "appsrc name=src is-live=true format=time do-timestamp=false "
                                "caps=application/x-marker-pose ! posefilter name=filter model=") +
-                           (c.seed ? "seed" : "eskf") +
+                           (c.seed_baseline ? "seed" : "eskf") +
                            " ! rsisink name=sink port=0 engage-input=Engage";
   GstElement* pipeline = gst_parse_launch(desc.c_str(), &perr);
   if (!pipeline || perr) {
@@ -134,7 +134,7 @@ Outcome RunCase(const Case& c, double seconds, const std::string& dir) {
   unlink(cycle_log.c_str());
   const bool have_cycle_log = g_object_class_find_property(G_OBJECT_GET_CLASS(sink), "cycle-log");
   if (have_cycle_log) g_object_set(sink, "cycle-log", cycle_log.c_str(), NULL);
-  if (c.seed) {
+  if (c.seed_baseline) {
     SetIfExists(sink, "lead-time", 0);
     SetIfExists(sink, "max-speed", 2000);
     SetIfExists(sink, "max-accel", 50000);
@@ -312,7 +312,7 @@ int main(int argc, char** argv) {
       for (int s = 0; s < 2; ++s) {
         Case c{t, v, s == 1};
         const std::string sub = std::string(dir) + "/" + t + "-" + std::to_string(int(v)) +
-                                (c.seed ? "-seed" : "-project");
+                                (c.seed_baseline ? "-seed" : "-project");
         mkdir(sub.c_str(), 0755);
         o[s] = RunCase(c, seconds, sub);
         const sg::CellReport& r = o[s].report;

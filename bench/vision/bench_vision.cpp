@@ -54,7 +54,7 @@ Scene MakeScene(const sg::StereoCalibration &calib, const sg::Body &body, bool c
                 double blur, double noise) {
   sg::RenderOptions opt;
   opt.clutter = clutter;
-  opt.seed = 7;
+  opt.random_seed = 7;
   opt.blur_sigma_px = blur;
   opt.noise_sigma = noise;
   sg::CameraRenderer rl(calib, sg::CameraSide::kLeft, body, opt);

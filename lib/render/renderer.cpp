@@ -545,7 +545,7 @@ void CameraRenderer::Impl::BuildBackground() {
   if (opt.clutter) {
     // Seeded clutter: a soft gradient, rectangles, discs, bars and checker patches of random
     // grey, slightly blurred (a scene out of focus behind the marker).
-    uint64_t s = Mix(opt.seed * 2 + static_cast<uint64_t>(side) + 0x5EEDull);
+    uint64_t s = Mix(opt.random_seed * 2 + static_cast<uint64_t>(side) + 0x5EEDull);
     auto uni = [&s](double lo, double hi) {
       s = Mix(s);
       return lo + (hi - lo) * static_cast<double>(s >> 11) * (1.0 / 9007199254740992.0);
@@ -830,7 +830,7 @@ void CameraRenderer::Impl::BuildNoise() {
   const size_t n = static_cast<size_t>(W) * H + noise_extra;
   noise_pos.assign(n, 0);
   noise_neg.assign(n, 0);
-  uint64_t s = Mix(opt.seed * 2 + static_cast<uint64_t>(side) + 0x401eull);
+  uint64_t s = Mix(opt.random_seed * 2 + static_cast<uint64_t>(side) + 0x401eull);
   auto uni = [&s]() {
     s = Mix(s);
     return (static_cast<double>(s >> 11) + 0.5) * (1.0 / 9007199254740992.0);
@@ -1209,7 +1209,7 @@ void CameraRenderer::Impl::Finish(const cv::Rect& region, uint8_t* dst, size_t s
 void CameraRenderer::Impl::AddNoise(uint64_t frame_index, uint8_t* dst, size_t stride) const {
   if (!noise_pos.empty()) {
     const size_t off =
-        Mix(Mix(opt.seed * 2 + static_cast<uint64_t>(side)) ^ frame_index) % noise_extra;
+        Mix(Mix(opt.random_seed * 2 + static_cast<uint64_t>(side)) ^ frame_index) % noise_extra;
     cv::Mat img(H, W, CV_8U, dst, stride);
     // cv::Mat wraps without copying and needs non-const data; the pool is only read.
     const cv::Mat pos(H, W, CV_8U, const_cast<uint8_t*>(noise_pos.data()) + off);

@@ -16,7 +16,7 @@
 //   Only the bounding box of the plates is rendered; the rest is the cached background. The
 //   result is byte-identical to RenderNaive (every pixel supersampled), only faster.
 // - Then, in this order: vignetting (gain 1 - v (r / r_corner)^2), Gaussian blur (sigma px),
-//   sensor noise (Gaussian, sigma DN, seeded by seed, camera and frame index), rounding.
+//   sensor noise (Gaussian, sigma DN, seeded by random_seed, camera and frame index), rounding.
 // Deterministic: the same calibration, body, options, pose and frame index give the same bytes.
 #pragma once
 
@@ -50,12 +50,12 @@ struct RenderOptions {
   int white = 225;           // DN of white cells and the quiet zone
   int neutral = 140;         // DN of the plates' rims and backs
   int background = 70;       // DN of the plain background (no clutter)
-  bool clutter = false;      // a cluttered background instead (deterministic for the seed)
+  bool clutter = false;      // a cluttered background instead (deterministic for random_seed)
   double rim_mm = -1;        // neutral rim around the quiet zone (mm); < 0: half a cell
   double vignetting = 0;     // relative darkening at the image corners (0..0.9)
   double blur_sigma_px = 0;  // Gaussian blur (px), 0 = none
   double noise_sigma = 0;    // sensor noise (DN), 0 = none
-  uint64_t seed = 0;         // clutter and noise
+  uint64_t random_seed = 0;  // clutter and noise
 };
 
 class CameraRenderer {

@@ -34,7 +34,7 @@ RigScene::RigScene(const RigSceneOptions& options)
     model_ = std::make_unique<RigModel>(calib, LoadBody(options.body), options.trajectory);
     RenderOptions ro;
     ro.noise_sigma = options.noise_sigma;
-    ro.seed = options.seed;
+    ro.random_seed = options.random_seed;
     ro.supersample = options.supersample;
     for (int c = 0; c < 2; ++c)
       renderer_[c] = model_->MakeRenderer(c ? CameraSide::kRight : CameraSide::kLeft, ro);

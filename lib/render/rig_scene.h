@@ -33,7 +33,7 @@ struct RigSceneOptions {
   std::vector<std::pair<double, double>> hidden;
   double noise_sigma = 1.0;  // sensor noise (DN)
   int supersample = 4;       // samples per pixel along each axis (lib/render; 8 is its default)
-  uint64_t seed = 1;
+  uint64_t random_seed = 1;
   int width = 1920;  // the pattern scene's size; the marker scene uses the calibration's
   int height = 1200;
   double fps = 50.0;

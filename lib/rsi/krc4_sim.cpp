@@ -286,7 +286,7 @@ Krc4SimResult Krc4Sim::Run() {
     return fail(Krc4SimStop::kError, e.what());
   }
 
-  std::mt19937_64 rng(opt_.seed);
+  std::mt19937_64 rng(opt_.random_seed);
   const int64_t period_ns = static_cast<int64_t>(opt_.cycle_ms) * 1000000;
   const uint64_t reserve = opt_.cycles ? std::min<uint64_t>(opt_.cycles, 1u << 22) : 1u << 16;
   res.answer_us.reserve(reserve);

@@ -95,7 +95,7 @@ struct Krc4SimOptions {
   int burst_size = 4;  // telegrams in a burst (the current one last)
   uint64_t ipoc_jump_ms = 1000;
   uint64_t ipoc_start = 0;  // first IPOC (0 = derived from the clock)
-  uint64_t seed = 1;
+  uint64_t random_seed = 1;
   RsiNotation notation = RsiNotation::kAttributes;  // of the Rob telegrams
   std::string csv_path;  // trajectory + answer times per cycle (pose CSV with extra columns)
   bool realtime = true;  // try SCHED_FIFO + mlockall

@@ -150,7 +150,7 @@ static void gst_virtual_rig_src_set_property(GObject *object, guint prop_id, con
       break;
     case PROP_RANDOM_SEED:
     case PROP_SEED:
-      s.render.seed = g_value_get_uint64(value);
+      s.render.random_seed = g_value_get_uint64(value);
       break;
     case PROP_IS_LIVE:
       self->props->is_live = g_value_get_boolean(value);
@@ -217,7 +217,7 @@ static void gst_virtual_rig_src_get_property(GObject *object, guint prop_id, GVa
       break;
     case PROP_RANDOM_SEED:
     case PROP_SEED:
-      g_value_set_uint64(value, s.render.seed);
+      g_value_set_uint64(value, s.render.random_seed);
       break;
     case PROP_IS_LIVE:
       g_value_set_boolean(value, self->props->is_live);

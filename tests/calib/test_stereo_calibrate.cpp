@@ -24,7 +24,7 @@ sg::RenderOptions Realistic(double blur_px = 0.5) {
   o.supersample = 4;
   o.blur_sigma_px = blur_px;  // lens + sensor
   o.noise_sigma = 1.0;
-  o.seed = 1;
+  o.random_seed = 1;
   return o;
 }
 

@@ -171,7 +171,7 @@ struct Oracle {
     trajectory = sg::MakeTrajectory(o.trajectory, sg::MakeTrajectoryFrame(calib, body));
     sg::RenderOptions ro;
     ro.noise_sigma = o.noise_sigma;
-    ro.seed = o.seed;
+    ro.random_seed = o.random_seed;
     ro.supersample = o.supersample;
     renderer = std::make_unique<sg::CameraRenderer>(calib, side, body, ro);
   }
@@ -189,7 +189,7 @@ GST_START_TEST(test_late_render_is_a_skipped_frame) {
   o.body = SgSourcePath("data/virtual-cell/body.yml");
   o.trajectory = "figure8:period=4";
   o.supersample = 1;
-  o.seed = 7;
+  o.random_seed = 7;
   o.truth_path = dir + "/truth.csv";
   o.render_workers = false;
   o.prerender = false;
@@ -264,7 +264,7 @@ GST_START_TEST(test_prerendered_period) {
   o.body = SgSourcePath("data/virtual-cell/body.yml");
   o.trajectory = "figure8:period=0.4";  // 20 instants at 50 fps
   o.supersample = 1;
-  o.seed = 3;
+  o.random_seed = 3;
   o.hidden = {{0.5, 0.56}};  // instants 25..27 (second period)
   o.render_workers = false;  // nothing renders after the constructor
   o.epoch_ns = 1700000000000000000ull;

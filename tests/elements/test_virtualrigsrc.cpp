@@ -118,7 +118,7 @@ GST_START_TEST(test_stereo_pair) {
   sg::VirtualRigSettings s;
   s.calibration = Calibration();
   s.trajectory = "figure8:period=4";
-  s.render.seed = 4;
+  s.render.random_seed = 4;
   s.render.noise_sigma = 2;
   s.camera = sg::CameraSide::kRight;
   sg::VirtualRigCamera ref(s);

@@ -212,7 +212,7 @@ GST_START_TEST(test_fast_equals_naive) {
   o.noise_sigma = 3;
   o.blur_sigma_px = 0.8;
   o.vignetting = 0.3;
-  o.seed = 5;
+  o.random_seed = 5;
   const sg::Body bodies[2] = {sg::SingleMarkerBody(3, 50),
                               sg::LoadBody(SgSourcePath("data/virtual-cell/body.yml"))};
   for (const auto &body : bodies) {
@@ -254,7 +254,7 @@ GST_START_TEST(test_deterministic) {
   sg::RenderOptions o;
   o.clutter = true;
   o.noise_sigma = 2;
-  o.seed = 9;
+  o.random_seed = 9;
   const sg::Body body = sg::SingleMarkerBody(1, 50);
   const sg::BodyPose pose = Facing({10, 20, 780}, 5, 10, 0);
   sg::CameraRenderer a(calib, sg::CameraSide::kLeft, body, o);
@@ -267,7 +267,7 @@ GST_START_TEST(test_deterministic) {
   ck_assert_int_eq(cv::countNonZero(a.Render(pose, 4) != b1), 0);
   // noise changes with the frame; clutter and noise with the seed
   ck_assert_int_gt(cv::countNonZero(a.Render(pose, 5) != b1), 100000);
-  o.seed = 10;
+  o.random_seed = 10;
   sg::CameraRenderer c(calib, sg::CameraSide::kLeft, body, o);
   ck_assert_int_gt(cv::countNonZero(c.Render(pose, 4) != b1), 100000);
   // noise statistics: sigma as asked, zero mean (away from the marker, flat background)
@@ -423,7 +423,7 @@ GST_START_TEST(test_clutter_no_false_marker) {
     for (int side = 0; side < 2; ++side) {
       sg::RenderOptions o;
       o.clutter = true;
-      o.seed = seed;
+      o.random_seed = seed;
       o.noise_sigma = 1;
       sg::CameraRenderer r(calib, sg::CameraSide(side), sg::SingleMarkerBody(0, 50), o);
       cv::Mat img(r.height(), r.width(), CV_8U);

@@ -20,7 +20,7 @@ struct Checker {
                   a_prev = Eigen::Vector3d::Zero();
   uint32_t flags_seen = 0;
   int steps = 0;
-  int seed = 0;
+  int random_seed = 0;
 
   uint32_t Step(const GroupState* target, double dt) {
     const uint32_t f = sg::StepGroup(&s, target, lim, dt);
@@ -48,8 +48,8 @@ struct Checker {
                   lim.radius);
     ck_assert_msg(v.norm() <= lim.speed * (1 + 1e-9) + tol, "step %d |v| %.9g > %g", steps,
                   v.norm(), lim.speed);
-    ck_assert_msg(!(f & sg::kMotionUnsafe), "seed %d step %d: no viable command (flags %x)", seed,
-                  steps, f);
+    ck_assert_msg(!(f & sg::kMotionUnsafe), "seed %d step %d: no viable command (flags %x)",
+                  random_seed, steps, f);
     x_prev = s.x;
     v_prev = v;
     a_prev = a;
@@ -198,7 +198,7 @@ GST_START_TEST(test_random_streams_respect_every_limit) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
     Checker c;
-    c.seed = int(seed);
+    c.random_seed = int(seed);
     const bool rotation = seed % 2 == 0;
     c.lim.axis = {20 + 400 * u(rng), 100 + 3000 * u(rng), 500 + 50000 * u(rng)};
     for (int i = 0; i < 3; ++i) {

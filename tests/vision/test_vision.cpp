@@ -79,7 +79,7 @@ GST_START_TEST(test_edge_corners_blur_noise) {
   opt.blur_sigma_px = 0.8;
   opt.noise_sigma = 2.0;
   opt.vignetting = 0.3;
-  opt.seed = 11;
+  opt.random_seed = 11;
   sg::DetectorConfig cfg;
   cfg.lens = cell.cam.left();
   const auto st = Measure(cell, body, cfg, opt, 12, 1);
@@ -124,7 +124,7 @@ GST_START_TEST(test_no_false_markers_on_clutter) {
     sg::RenderOptions opt;
     opt.clutter = true;
     opt.noise_sigma = 1.5;
-    opt.seed = seed;
+    opt.random_seed = seed;
     sg::CameraRenderer ren(cell.calib, sg::CameraSide::kLeft, body, opt);
     cv::Mat img(ren.height(), ren.width(), CV_8UC1);
     ren.Render(nullptr, seed, img.data, img.step);  // background only
@@ -150,7 +150,7 @@ GST_START_TEST(test_no_false_markers_on_clutter) {
   // With the marker in the clutter: exactly that one.
   sg::RenderOptions opt;
   opt.clutter = true;
-  opt.seed = 3;
+  opt.random_seed = 3;
   sg::DetectorConfig cfg;
   cfg.lens = cell.cam.left();
   const auto st = Measure(cell, body, cfg, opt, 6, 1);

@@ -363,7 +363,7 @@ int ParseArgs(int argc, char** argv, Options* o) {
         break;
       case kSeed:
         if (!ParseDouble(optarg, &v) || v < 0) return bad("--random-seed", optarg);
-        o->scene.seed = std::strtoull(optarg, nullptr, 10);
+        o->scene.random_seed = std::strtoull(optarg, nullptr, 10);
         break;
       case kSuper:
         if (!ParseDouble(optarg, &v) || v < 1 || v > 16 || v != static_cast<int>(v))

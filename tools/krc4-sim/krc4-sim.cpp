@@ -461,7 +461,7 @@ int main(int argc, char** argv) {
         o.ipoc_jump_ms = Count(a, name);
         break;
       case kSeed:
-        o.seed = Count(a, name);
+        o.random_seed = Count(a, name);
         break;
       case kStall:
         o.stall = Set(a, name);
