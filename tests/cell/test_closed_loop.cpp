@@ -183,31 +183,30 @@ GST_START_TEST(test_closed_loop_and_occlusion) {
   ck_assert_int_ge(r.cycles, 2000);
   ck_assert_msg(r.answer_us_all.size() >= r.cycles * 95 / 100, "%zu answers for %zu cycles",
                 r.answer_us_all.size(), r.cycles);
-  // Tracking: most pairs that showed the marker give a pose. (The bound leaves room for pairs
-  // lost to a busy machine; on an idle one it is > 99 %.)
+  // Tracking: most pairs that showed the marker give a pose (89-90 % measured, loaded or not; the
+  // rest are pairs stereotriangulate's consistency gate rejects at this half resolution).
   ck_assert_msg(r.poses_visible > 200, "only %zu pairs", r.poses_visible);
-  ck_assert_msg(r.poses_visible_valid >= r.poses_visible * 6 / 10, "tracked %zu of %zu",
+  ck_assert_msg(r.poses_visible_valid >= r.poses_visible * 3 / 4, "tracked %zu of %zu",
                 r.poses_visible_valid, r.poses_visible);
   // No pose while the marker was hidden (nothing invented).
   ck_assert_uint_le(r.poses_valid, r.poses_visible_valid + 2);
   // Every pose found its exposure (the frame stamp) in sg-run's latency log.
   ck_assert_msg(r.poses_by_arrival == 0, "%zu poses matched by arrival", r.poses_by_arrival);
-  // Accuracy at half resolution: 1 px ~ 0.65 mm across at 0.8 m, depth about 3x worse.
-  ck_assert_msg(r.pos_err_mm.rms < 3.0, "pose RMS error %.2f mm", r.pos_err_mm.rms);
-  ck_assert_msg(r.rot_err_deg.rms < 1.5, "rotation RMS error %.2f deg", r.rot_err_deg.rms);
+  // Accuracy at half resolution, matched to the truth by exposure: 0.059 mm and 0.112 deg RMS
+  // measured (the same in every run: the render and the tracker are deterministic); bounds ~3x.
+  ck_assert_msg(r.pos_err_mm.rms < 0.2, "pose RMS error %.3f mm", r.pos_err_mm.rms);
+  ck_assert_msg(r.rot_err_deg.rms < 0.35, "rotation RMS error %.3f deg", r.rot_err_deg.rms);
   // Following: the figure-eight peaks at ~180 mm/s; rsisink limits speed to 250 mm/s and
   // acceleration, so after removing the lag the robot stays within a few cm of the hand path.
   ck_assert_msg(r.follow_err_mm.n > 500, "following evaluated on %zu cycles", r.follow_err_mm.n);
-  ck_assert_msg(r.follow_err_mm.rms < 25.0, "following RMS %.1f mm", r.follow_err_mm.rms);
-  ck_assert_msg(r.lag_ms < 300, "lag %.0f ms", r.lag_ms);
-  // What the welder sees, at zero lag: 3.9 mm RMS, 8.9 mm max measured (7.3-7.5 mm RMS at a
-  // 10 Hz tracking bandwidth; 37 mm with poses fused at their jittery arrival stamps, 95 mm
-  // when the rig skipped most frames). The lead time leaves no lag to speak of.
-  ck_assert_msg(r.follow_zero_mm.rms < 10.0, "zero-lag following RMS %.1f mm",
-                r.follow_zero_mm.rms);
-  ck_assert_msg(r.follow_zero_mm.max < 30.0, "zero-lag following max %.1f mm",
+  ck_assert_msg(r.follow_err_mm.rms < 6.0, "following RMS %.2f mm", r.follow_err_mm.rms);
+  // What the welder sees, at zero lag: 2.30 / 7.49 mm (RMS / max) on a loaded machine, 2.44 /
+  // 8.44 on a calm one (the demo, at full resolution, 0.3-0.6 mm RMS); bounds 2.5x. The lead
+  // time leaves no lag to speak of (-4 and 0 ms fitted).
+  ck_assert_msg(r.follow_zero_mm.rms < 6.0, "zero-lag following RMS %.2f mm", r.follow_zero_mm.rms);
+  ck_assert_msg(r.follow_zero_mm.max < 20.0, "zero-lag following max %.2f mm",
                 r.follow_zero_mm.max);
-  ck_assert_msg(std::fabs(r.lag_ms) < 60, "best-fit lag %.0f ms", r.lag_ms);
+  ck_assert_msg(std::fabs(r.lag_ms) < 20, "best-fit lag %.0f ms", r.lag_ms);
   // The occlusion: the robot had halted and was holding before the marker came back ...
   ck_assert_int_eq(r.hidden.size(), 1);
   ck_assert_msg(r.hold_speed_mm_s >= 0 && r.hold_speed_mm_s < 2.0,
