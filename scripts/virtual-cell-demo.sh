@@ -31,8 +31,10 @@ OUT=${OUT:-/tmp/sensorguide-demo}
 # engages at the first of 10.5 s and 17.5 s that leaves krc4-sim 2 s (a loaded host brings the
 # pipeline up late); the hide is 9.1 or 2.1 s later, the same phase either way, so the hand's path
 # keeps >= 67 mm of margin in the box before and after the re-anchor. The run ends 17 s after
-# engage.
-TRAJECTORY=figure8:period=7,ax=120,ay=70,az=30,rot=20
+# engage. rot=15: the hand turns up to ~23 deg from its engage orientation, inside rsisink's
+# 30 deg rotation cone with margin (at rot=20 it reached 30.6 deg and the cone cut the rotation
+# in 19 % of the engaged cycles).
+TRAJECTORY=figure8:period=7,ax=120,ay=70,az=30,rot=15
 ENGAGE_CHOICES="10.5 17.5"
 HIDE_AT=19.6
 RUN_AFTER_ENGAGE=17

@@ -97,6 +97,9 @@ enum PoseStateFlags : uint32_t {
   kStateJumpRejected = 1u << 3,        // measurement rejected by the hard jump / speed limit
   kStateMeasurementInvalid = 1u << 4,  // the last input pose was flagged invalid
   kStateLateMeasurement = 1u << 5,     // the last measurement came too late (or twice): dropped
+  // Too few measurements since the filter (re)started for its rates to be observed (the first
+  // state after a re-acquisition has zero velocity): follow it, but do not anchor a motion on it.
+  kStateRatesUnsettled = 1u << 6,
 };
 struct PoseState {
   uint64_t t_ns = 0;            // running time this state refers to

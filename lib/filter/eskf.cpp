@@ -204,6 +204,8 @@ void EskfFilter::Init(Core* c, const Measurement& z, const Measurement* prev,
     }
     moving = v0.norm() > 50.0 || w0.norm() > 10.0 * kDeg;
   }
+  const bool two = dt > 0 && dt <= 0.1, three = two && dt2 > 0 && dt2 <= 0.1;
+  c->fused = 1 + (two ? 1 : 0) + (three ? 1 : 0);
   for (Model& m : c->m) {
     m = Model{};
     m.p = z.p;
@@ -385,6 +387,7 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
   c->t_ns = z.t_ns;
   c->sequence = z.sequence;
   c->consecutive_rejects = 0;
+  ++c->fused;
   return 0;
 }
 
@@ -425,6 +428,7 @@ EskfSnapshot EskfFilter::Snapshot() const {
   s.t_ns = core_.t_ns;
   s.sequence = core_.sequence;
   s.flags = core_.flags;
+  if (core_.initialised && core_.fused < kRatesSettle) s.flags |= kStateRatesUnsettled;
   const Model m = Mix(core_.m, core_.mu.data(), core_.mu[0] >= core_.mu[1] ? 0 : 1);
   for (int k = 0; k < 3; ++k) {
     s.p[k] = m.p[k];

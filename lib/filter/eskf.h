@@ -48,6 +48,11 @@ PoseState PredictSnapshot(const EskfSnapshot& s, uint64_t t_ns);
 
 class EskfFilter {
  public:
+  // Poses behind a state before its velocity and acceleration count as observed: the first
+  // gives none, the second a velocity at 60 % of the truth (the prior pulls it to zero), the
+  // fourth within ~3 % (the demo's re-acquisition at 160 mm/s).
+  static constexpr int kRatesSettle = 4;
+
   explicit EskfFilter(const FilterConfig& config = {});
   void Reset();
   // Fuses one measurement; returns the PoseStateFlags describing what happened to it.
@@ -86,6 +91,7 @@ class EskfFilter {
     std::array<Model, 2> m;
     std::array<double, 2> mu{{0.5, 0.5}};
     int consecutive_rejects = 0;
+    int fused = 0;  // poses behind the state since (re)initialisation
     // The newest two rejected poses (valid while consecutive_rejects > 0 / > 1).
     Measurement last_rejected, last_rejected2;
     uint32_t flags = 0;

@@ -16,6 +16,7 @@ bool BodyPoseFromState(const PoseState& st, BodyPose* pose) {
   pose->acceleration_mm_s2 = ToEigen(st.acceleration_mm_s2);
   pose->angular_velocity_deg_s = ToEigen(st.angular_velocity_deg_s);
   pose->angular_acceleration_deg_s2 = ToEigen(st.angular_acceleration_deg_s2);
+  pose->rates_settled = !(st.flags & kStateRatesUnsettled);
   return true;
 }
 
@@ -261,7 +262,7 @@ RKorr Guidance::Step(int64_t now_ns, double dt_s, const BodyPose* pose, int64_t 
       break;
     case GuidanceState::kWaitingForPose:
     case GuidanceState::kHalted:
-      if (have) {
+      if (have && p.rates_settled) {  // anchored on the hand's real speed (see BodyPose)
         Anchor(p, dt_s);
         state_ = GuidanceState::kTracking;
         follow = true;

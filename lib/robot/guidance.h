@@ -26,7 +26,8 @@
 // always able to stop inside the box and the rotation limit: at a face only the motion towards
 // it stops, motion along it goes on.
 // Stale pose (no usable pose for stale_timeout): a jerk-limited halt and hold. The next usable
-// pose re-anchors (as engage does), so nothing jumps. Disengage: the same halt, until engaged.
+// pose whose rates are settled re-anchors (as engage does), so nothing jumps and a moving hand
+// is matched in speed. Disengage: the same halt, until engaged.
 // Non-finite or non-unit-quaternion input counts as no pose; a non-finite result is never output.
 #pragma once
 
@@ -79,6 +80,10 @@ struct BodyPose {  // tracked body in the left camera frame
   Eigen::Vector3d acceleration_mm_s2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d angular_velocity_deg_s = Eigen::Vector3d::Zero();  // camera frame
   Eigen::Vector3d angular_acceleration_deg_s2 = Eigen::Vector3d::Zero();
+  // false: the source's rates are not observed yet (a filter that just re-acquired: zero
+  // velocity). Followed, but never anchored on: a hand that moves would be taken for still and
+  // then chased at the speed limit.
+  bool rates_settled = true;
 };
 
 // The filter's answer (posefilter's pose-at, lib/filter) as guidance takes it: false when it is

@@ -249,11 +249,28 @@ GST_START_TEST(test_reinit_after_rejections) {
     }
   }
   ck_assert(reinits >= 1);  // the jump (and the abrupt start of the move, a step in velocity)
-  // A long gap (marker lost beyond max-age) also re-initialises, without a rejection.
+  // A long gap (marker lost beyond max-age) also re-initialises, without a rejection. From one
+  // pose the rates are unknown (zero): unsettled until the fourth pose of the new track, which
+  // gives the velocity of a hand moving at 160 mm/s within 5 % (the first gives 0, the second
+  // about 60 %).
   t += 500 * kMs;
+  const Eigen::Vector3d hand_v(100, 120, 40);  // 162 mm/s
+  const uint64_t t1 = t;
   sg::PoseState s = f.Update(noise(t, kP0, kQ0), t);
-  ck_assert_uint_eq(s.flags, sg::kStateReinitialised);
+  ck_assert_uint_eq(s.flags, sg::kStateReinitialised | sg::kStateRatesUnsettled);
   ck_assert((P(s) - kP0).norm() < 0.2);
+  ck_assert(f.Query(t).flags & sg::kStateRatesUnsettled);  // answers to pose-at carry it too
+  for (int i = 2; i <= 5; ++i) {
+    t += kFrame;
+    s = f.Update(noise(t, kP0 + hand_v * ((t - t1) * 1e-9), kQ0), t);
+    const bool settled = !(s.flags & sg::kStateRatesUnsettled);
+    ck_assert_msg(settled == (i >= sg::EskfFilter::kRatesSettle), "pose %d: settled %d", i,
+                  int(settled));
+    const Eigen::Vector3d v(s.velocity_mm_s.x, s.velocity_mm_s.y, s.velocity_mm_s.z);
+    if (settled)
+      ck_assert_msg((v - hand_v).norm() < 0.05 * hand_v.norm(), "pose %d: %.1f mm/s off", i,
+                    (v - hand_v).norm());
+  }
 }
 GST_END_TEST;
 

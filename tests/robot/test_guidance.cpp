@@ -550,6 +550,45 @@ GST_START_TEST(test_stale_pose_halts_smoothly_and_resumes_without_jump) {
 }
 GST_END_TEST;
 
+// Re-acquired while the hand moves (after an occlusion): the filter's first states have no
+// velocity yet (rates unsettled). Anchored on one of them, the hand would be taken for still,
+// and the output would have to chase it (beyond its speed); guidance waits for a settled pose,
+// anchors matching its speed, and never runs faster than the hand.
+GST_START_TEST(test_reanchor_waits_for_settled_rates) {
+  for (bool wait : {true, false}) {
+    Rig rig;
+    BodyPose p = At(0, 0, 0);
+    rig.g.Engage();
+    rig.Run(&p, 10);
+    rig.Run(nullptr, 300);  // lost: halted and holding
+    ck_assert(rig.g.state() == GuidanceState::kHalted);
+    const Eigen::Vector3d v(0, 150, 0), held(rig.out.x, rig.out.y, rig.out.z);
+    double t = 0, fastest = 0;
+    Eigen::Vector3d last = held;
+    for (int k = 0; k < 750; ++k, t += kDt) {
+      BodyPose hand = At(0, 40 + v.y() * t, 0);
+      // The filter's view: 5 cycles of a fresh track with zero rates, then the real ones.
+      const bool fresh = k < 5;
+      hand.velocity_mm_s = fresh ? Eigen::Vector3d::Zero() : v;
+      hand.rates_settled = !(fresh && wait);
+      rig.Step(&hand);
+      if (fresh && wait) ck_assert(rig.g.state() == GuidanceState::kHalted);
+      const Eigen::Vector3d out(rig.out.x, rig.out.y, rig.out.z);
+      fastest = std::max(fastest, (out - last).norm() / kDt);
+      last = out;
+    }
+    ck_assert(rig.g.state() == GuidanceState::kTracking);
+    g_print("re-anchor on a %s pose: fastest output %.1f mm/s, the hand %.0f\n",
+            wait ? "settled" : "zero-velocity", fastest, v.norm());
+    if (wait)
+      ck_assert_msg(fastest <= v.norm() * 1.02, "output at %.1f mm/s, the hand at %.0f", fastest,
+                    v.norm());
+    else  // what the wait prevents: a chase above the hand's speed
+      ck_assert_msg(fastest > v.norm() * 1.2, "output at %.1f mm/s", fastest);
+  }
+}
+GST_END_TEST;
+
 GST_START_TEST(test_engage_disengage) {
   Rig rig;
   BodyPose p = At(200, 300, 900);
@@ -874,6 +913,7 @@ static Suite* guidance_suite(void) {
   tcase_add_test(tc, test_wire_properties);
   tcase_add_test(tc, test_rotation_limit_wrap_and_gimbal);
   tcase_add_test(tc, test_stale_pose_halts_smoothly_and_resumes_without_jump);
+  tcase_add_test(tc, test_reanchor_waits_for_settled_rates);
   tcase_add_test(tc, test_engage_disengage);
   tcase_add_test(tc, test_relative_mode_sums_to_absolute);
   tcase_add_test(tc, test_non_finite_and_absurd_inputs);
