@@ -419,6 +419,19 @@ GST_END_TEST;
 // --- errors that are errors: configuration and resources, by category -----------------------
 
 namespace {
+// The bus holds an element error RESOURCE/NOT_FOUND whose text names PATH.
+void ExpectNotFound(GstBus *bus, const char *path) {
+  GstMessage *m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+  ck_assert(m != NULL);
+  GError *e = NULL;
+  gst_message_parse_error(m, &e, NULL);
+  ck_assert_msg(g_error_matches(e, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NOT_FOUND) &&
+                    strstr(e->message, path),
+                "%s", e->message);
+  g_error_free(e);
+  gst_message_unref(m);
+}
+
 // A vfunc body as the elements write them (plain C++, may throw).
 GstFlowReturn MayThrow(GstElement *, int n) {
   if (n < 0) throw sg::Error(sg::ErrorCategory::kResource, "cannot open /nonexistent/x", ENOENT);
@@ -476,15 +489,7 @@ GST_START_TEST(test_error_categories_and_domains) {
   GstBus *bus = AttachBus(el);
   g_object_set(el, "calibration", "/nonexistent/calib.yml", NULL);
   ck_assert_int_eq(gst_element_set_state(el, GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
-  GstMessage *m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
-  ck_assert(m != NULL);
-  GError *e = NULL;
-  gst_message_parse_error(m, &e, NULL);
-  ck_assert_msg(g_error_matches(e, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NOT_FOUND) &&
-                    strstr(e->message, "/nonexistent/calib.yml"),
-                "%s", e->message);
-  g_error_free(e);
-  gst_message_unref(m);
+  ExpectNotFound(bus, "/nonexistent/calib.yml");
   gst_element_set_state(el, GST_STATE_NULL);
   Detach(el, bus);
   gst_object_unref(el);
@@ -497,14 +502,7 @@ GST_START_TEST(test_error_categories_and_domains) {
   ck_assert_int_eq(vfunc(el, 0), GST_FLOW_OK);
   ck_assert(gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR) == NULL);
   ck_assert_int_eq(vfunc(el, -1), GST_FLOW_ERROR);
-  m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
-  ck_assert(m != NULL);
-  gst_message_parse_error(m, &e, NULL);
-  ck_assert_msg(g_error_matches(e, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NOT_FOUND) &&
-                    strstr(e->message, "/nonexistent/x"),
-                "%s", e->message);
-  g_error_free(e);
-  gst_message_unref(m);
+  ExpectNotFound(bus, "/nonexistent/x");
   Detach(el, bus);
   gst_object_unref(el);
   std::remove(bad.c_str());
