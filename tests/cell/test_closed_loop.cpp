@@ -129,14 +129,20 @@ std::vector<std::string> Krc4Args(const Cell& c, double seconds, int engage_cycl
           "0"};
 }
 
+// virtual-cell.pipeline's gate at half resolution: corners fitted on half as many pixels are
+// about twice as noisy, and corner-sigma 0.05 px (full resolution's) rejected 67 of 650 clean
+// pairs (the same 67 in every run), which the filter then had to bridge: zero-lag following
+// 2.44 / 8.44 mm against 0.80 / 2.45 mm with 0.1 px (RMS / max).
+const char* const kHalfResGate = "TRIANGULATE_OPTIONS=consistency-gate=1e-6 corner-sigma=0.1";
+
 // sg-run (virtual-cell.pipeline) first, krc4-sim once rsisink is bound; then stops the rig.
 LoopResult RunLoop(Cell* cell, double sg_seconds, double krc_seconds, int engage_cycle) {
   LoopResult r;
   // The RSI exchange on CPU 0, the fake cameras' traffic on the last CPU (fake-rig's default),
   // as the demo does.
-  Child sg =
-      Spawn(SgRunArgs(*cell, "virtual-cell.pipeline", sg_seconds, {"RSI_OPTIONS=cpu-affinity=0"}),
-            cell->dir + "/sg-run.log");
+  Child sg = Spawn(SgRunArgs(*cell, "virtual-cell.pipeline", sg_seconds,
+                             {"RSI_OPTIONS=cpu-affinity=0", kHalfResGate}),
+                   cell->dir + "/sg-run.log");
   ck_assert_msg(WaitForRsiPort(sg.pid, 20), "rsisink did not bind: %s", Slurp(sg.err).c_str());
   // The controller starts RSI once the sensor runs (its first status line), as in a cell.
   for (int i = 0; i < 200 && Slurp(sg.err).find("] cam") == std::string::npos; ++i) g_usleep(50000);
@@ -253,7 +259,8 @@ GST_END_TEST
 GST_START_TEST(test_pipeline_killed_rsi_timeout) {
   Cell cell;
   StartCell(&cell, "sgk", {});
-  Child sg = Spawn(SgRunArgs(cell, "virtual-cell.pipeline", 30, {}), cell.dir + "/sg-run.log");
+  Child sg =
+      Spawn(SgRunArgs(cell, "virtual-cell.pipeline", 30, {kHalfResGate}), cell.dir + "/sg-run.log");
   ck_assert_msg(WaitForRsiPort(sg.pid, 20), "rsisink did not bind: %s", Slurp(sg.err).c_str());
   Child krc = Spawn(Krc4Args(cell, 20, 250), cell.dir + "/krc4-sim.log");
   g_usleep(3000000);
