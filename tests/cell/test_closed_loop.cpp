@@ -189,28 +189,27 @@ GST_START_TEST(test_closed_loop_and_occlusion) {
   ck_assert_int_ge(r.cycles, 2000);
   ck_assert_msg(r.answer_us_all.size() >= r.cycles * 95 / 100, "%zu answers for %zu cycles",
                 r.answer_us_all.size(), r.cycles);
-  // Tracking: most pairs that showed the marker give a pose (89-90 % measured, loaded or not; the
-  // rest are pairs stereotriangulate's consistency gate rejects at this half resolution).
+  // Tracking: nearly every pair that showed the marker gives a pose (99.2-99.4 % measured).
   ck_assert_msg(r.poses_visible > 200, "only %zu pairs", r.poses_visible);
-  ck_assert_msg(r.poses_visible_valid >= r.poses_visible * 3 / 4, "tracked %zu of %zu",
+  ck_assert_msg(r.poses_visible_valid >= r.poses_visible * 95 / 100, "tracked %zu of %zu",
                 r.poses_visible_valid, r.poses_visible);
   // No pose while the marker was hidden (nothing invented).
   ck_assert_uint_le(r.poses_valid, r.poses_visible_valid + 2);
   // Every pose found its exposure (the frame stamp) in sg-run's latency log.
   ck_assert_msg(r.poses_by_arrival == 0, "%zu poses matched by arrival", r.poses_by_arrival);
-  // Accuracy at half resolution, matched to the truth by exposure: 0.059 mm and 0.112 deg RMS
-  // measured (the same in every run: the render and the tracker are deterministic); bounds ~3x.
+  // Accuracy at half resolution, matched to the truth by exposure: 0.075 mm and 0.147 deg RMS
+  // measured (the same in every run: the render and the tracker are deterministic); bounds ~2.5x.
   ck_assert_msg(r.pos_err_mm.rms < 0.2, "pose RMS error %.3f mm", r.pos_err_mm.rms);
   ck_assert_msg(r.rot_err_deg.rms < 0.35, "rotation RMS error %.3f deg", r.rot_err_deg.rms);
   // Following: the figure-eight peaks at ~180 mm/s; rsisink limits speed to 250 mm/s and
   // acceleration, so after removing the lag the robot stays within a few cm of the hand path.
   ck_assert_msg(r.follow_err_mm.n > 500, "following evaluated on %zu cycles", r.follow_err_mm.n);
-  ck_assert_msg(r.follow_err_mm.rms < 6.0, "following RMS %.2f mm", r.follow_err_mm.rms);
-  // What the welder sees, at zero lag: 2.30 / 7.49 mm (RMS / max) on a loaded machine, 2.44 /
-  // 8.44 on a calm one (the demo, at full resolution, 0.3-0.6 mm RMS); bounds 2.5x. The lead
-  // time leaves no lag to speak of (-4 and 0 ms fitted).
-  ck_assert_msg(r.follow_zero_mm.rms < 6.0, "zero-lag following RMS %.2f mm", r.follow_zero_mm.rms);
-  ck_assert_msg(r.follow_zero_mm.max < 20.0, "zero-lag following max %.2f mm",
+  ck_assert_msg(r.follow_err_mm.rms < 3.5, "following RMS %.2f mm", r.follow_err_mm.rms);
+  // What the welder sees, at zero lag: 0.80 / 2.45 and 1.40 / 5.32 mm (RMS / max) in two runs on
+  // a machine loaded by other builds (the demo, at full resolution: 0.3-0.7 mm RMS); bounds 2.5x
+  // the worse. The lead time leaves no lag to speak of (0 ms fitted).
+  ck_assert_msg(r.follow_zero_mm.rms < 3.5, "zero-lag following RMS %.2f mm", r.follow_zero_mm.rms);
+  ck_assert_msg(r.follow_zero_mm.max < 13.0, "zero-lag following max %.2f mm",
                 r.follow_zero_mm.max);
   ck_assert_msg(std::fabs(r.lag_ms) < 20, "best-fit lag %.0f ms", r.lag_ms);
   // The occlusion: the robot had halted and was holding before the marker came back ...
