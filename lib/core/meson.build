@@ -3,6 +3,7 @@ area_sources = files(
   'cpu_affinity.cpp',
   'kuka_rotation.cpp',
   'latency_log.cpp',
+  'csv.cpp',
   'pose_csv.cpp',
   'data_path.cpp',
   'udp_recv.cpp',

@@ -5,12 +5,12 @@
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/csv.h"
 #include "core/error.h"
 #include "core/wire.h"
 
@@ -37,23 +37,18 @@ class PoseCsvWriter {
  public:
   // Throws PoseCsvError if the file cannot be created.
   PoseCsvWriter(const std::string& path, std::vector<std::string> extra_columns = {});
-  ~PoseCsvWriter();
-  PoseCsvWriter(const PoseCsvWriter&) = delete;
-  PoseCsvWriter& operator=(const PoseCsvWriter&) = delete;
 
   // `extra` values in the order of extra_columns (missing ones are left empty).
   // Returns false (and keeps the error) on a write error such as a full disk.
   bool Write(const PoseRow& row, const std::vector<std::string>& extra = {});
   bool Flush();
-  const std::string& error() const { return error_; }
+  const std::string& error() const { return file_.error(); }
   void set_flush_every_row(bool on) { flush_every_row_ = on; }
 
  private:
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  CsvFile file_;
   size_t n_extra_;
   bool flush_every_row_ = true;
-  std::string error_;
 };
 
 // Reads a whole pose CSV; throws PoseCsvError naming the file and line on malformed input.
