@@ -1,9 +1,11 @@
-# wire formats of the custom caps, KUKA A/B/C rotations, the error taxonomy, UDP receive
+# wire formats of the custom caps, KUKA A/B/C rotations, the error taxonomy, UDP receive, the
+# pose and observation CSV formats
 area_sources = files(
   'cpu_affinity.cpp',
   'kuka_rotation.cpp',
   'latency_log.cpp',
   'csv.cpp',
+  'observation_csv.cpp',
   'pose_csv.cpp',
   'data_path.cpp',
   'udp_recv.cpp',
