@@ -1,11 +1,15 @@
-// posesink: CSV content for both input caps, flushed on EOS, a full disk is an element error,
-// query-interval logs the upstream posefilter's predictions on the pipeline clock.
+// posesink: CSV content for the three input caps (poses, states, stereo observations), flushed
+// on EOS, malformed buffers counted, a full disk is an element error, query-interval logs the
+// upstream posefilter's predictions on the pipeline clock.
 #include <gst/check/gstharness.h>
 
 #include <fstream>
+#include <functional>
 
 #include "core/kuka_rotation.h"
+#include "core/observation_csv.h"
 #include "core/pose_csv.h"
+#include "observation_fixtures.h"
 #include "sgtest.h"
 
 namespace {
@@ -106,7 +110,56 @@ GST_START_TEST(test_pose_state_csv) {
 }
 GST_END_TEST;
 
-static GstMessage *RunUntilError(const char *launch, const char *caps, int buffers) {
+// Observations: every field of every pair back from the file (absent views and views without
+// markers included); buffers that do not decode are counted and skipped, one warning.
+GST_START_TEST(test_observation_csv) {
+  const std::string path = SgTempDir() + "/observations.csv";
+  GstHarness *h = NewSink(path, "application/x-aruco-stereo");
+  std::vector<sg::StereoObservation> pairs;
+  for (int n = 0; n < 12; ++n) {
+    pairs.push_back(SgSamplePair(n));
+    ck_assert_int_eq(gst_harness_push(h, Buffer(pairs.back(), pairs.back().pts_ns)), GST_FLOW_OK);
+    if (n == 2)
+      ck_assert_int_eq(gst_harness_push(h, gst_buffer_new_memdup("junk", 4)), GST_FLOW_OK);
+    if (n == 5) {  // cut short
+      std::vector<uint8_t> bytes = sg::Encode(pairs.back());
+      bytes.resize(bytes.size() - 3);
+      ck_assert_int_eq(gst_harness_push(h, gst_buffer_new_memdup(bytes.data(), bytes.size())),
+                       GST_FLOW_OK);
+    }
+    if (n == 8)  // a pose on the observation caps: another magic
+      ck_assert_int_eq(gst_harness_push(h, Buffer(Pose(0), 0)), GST_FLOW_OK);
+  }
+  ck_assert(gst_harness_push_event(h, gst_event_new_eos()));
+  // Before teardown: everything is on disk already.
+  const std::vector<sg::StereoObservation> back = sg::ReadObservationCsv(path);
+  ck_assert_uint_eq(back.size(), pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) SgAssertSamePair(back[i], pairs[i]);
+  // The cases of SgSamplePair are all there: an absent view, a present one without markers.
+  ck_assert(!back[1].right.present && back[1].left.present && back[1].left.markers.empty());
+  ck_assert(!back[2].left.present && !back[2].right.present);
+  ck_assert_uint_eq(back[0].left.markers.size(), 2);
+  guint64 bad = 0;
+  GstElement *sink = gst_harness_find_element(h, "posesink");
+  g_object_get(sink, "bad-buffers", &bad, NULL);
+  gst_object_unref(sink);
+  ck_assert_uint_eq(bad, 3);
+  std::ifstream in(path);
+  std::string header;
+  std::getline(in, header);
+  ck_assert_str_eq(header.c_str(),
+                   "t_ns,view,present,id,x0,y0,x1,y1,x2,y2,x3,y3,sharpness,sequence,view_t_ns,"
+                   "width,height");
+  gst_harness_teardown(h);
+}
+GST_END_TEST;
+
+GstBuffer *PoseBuffer(int i) { return Buffer(Pose(i * kMs), i * kMs); }
+GstBuffer *ObservationBuffer(int i) { return Buffer(SgSamplePair(i), SgSamplePair(i).pts_ns); }
+
+// Runs LAUNCH (an appsrc named src) with BUFFERS buffers made by MAKE; the first error or EOS.
+static GstMessage *RunUntilError(const char *launch, const char *caps, int buffers,
+                                 const std::function<GstBuffer *(int)> &make = PoseBuffer) {
   GError *err = nullptr;
   GstElement *pipe = gst_parse_launch(launch, &err);
   ck_assert_msg(pipe != nullptr, "%s", err ? err->message : "?");
@@ -117,7 +170,7 @@ static GstMessage *RunUntilError(const char *launch, const char *caps, int buffe
   gst_element_set_state(pipe, GST_STATE_PLAYING);
   // appsrc's action signals: no link against libgstapp needed.
   for (int i = 0; i < buffers; ++i) {
-    GstBuffer *b = Buffer(Pose(i * kMs), i * kMs);
+    GstBuffer *b = make(i);
     GstFlowReturn ret;
     g_signal_emit_by_name(src, "push-buffer", b, &ret);
     gst_buffer_unref(b);
@@ -158,6 +211,39 @@ GST_START_TEST(test_full_disk_is_an_error) {
   g_error_free(err);
   g_free(dbg);
   gst_message_unref(msg);
+}
+GST_END_TEST;
+
+static void AssertError(GstMessage *msg, GQuark domain, gint code, const char *in_message) {
+  ck_assert(msg != nullptr);
+  ck_assert_int_eq(GST_MESSAGE_TYPE(msg), GST_MESSAGE_ERROR);
+  GError *err = nullptr;
+  gchar *dbg = nullptr;
+  gst_message_parse_error(msg, &err, &dbg);
+  ck_assert_msg(g_error_matches(err, domain, code), "%s", err->message);
+  ck_assert_msg(strstr(err->message, in_message) != nullptr, "%s", err->message);
+  g_error_free(err);
+  g_free(dbg);
+  gst_message_unref(msg);
+}
+
+GST_START_TEST(test_observation_errors) {
+  // A full disk while writing observations: the error names the file, nothing crashes.
+  AssertError(RunUntilError("appsrc name=src ! posesink location=/dev/full",
+                            "application/x-aruco-stereo", 50, ObservationBuffer),
+              GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NO_SPACE_LEFT, "/dev/full");
+  // query-interval logs poses: it cannot share a file with observations.
+  const std::string path = SgTempDir() + "/o.csv";
+  AssertError(
+      RunUntilError(("appsrc name=src ! posesink query-interval=4 location=" + path).c_str(),
+                    "application/x-aruco-stereo", 1, ObservationBuffer),
+      GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION, "x-aruco-stereo into the pose");
+  // A location that cannot be created fails the state change, before any caps.
+  GstElement *sink = gst_element_factory_make("posesink", NULL);
+  g_object_set(sink, "location", "/nonexistent/dir/o.csv", NULL);
+  ck_assert_int_eq(gst_element_set_state(sink, GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
+  gst_element_set_state(sink, GST_STATE_NULL);
+  gst_object_unref(sink);
 }
 GST_END_TEST;
 
@@ -209,6 +295,8 @@ static Suite *posesink_suite(void) {
   suite_add_tcase(s, tc);
   tcase_add_test(tc, test_marker_pose_csv);
   tcase_add_test(tc, test_pose_state_csv);
+  tcase_add_test(tc, test_observation_csv);
+  tcase_add_test(tc, test_observation_errors);
   tcase_add_test(tc, test_full_disk_is_an_error);
   tcase_add_test(tc, test_query_interval_logs_predictions);
   return s;
