@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "cell_test_util.h"
+#include "core/observation_csv.h"
 #include "pipeline_file.h"
 #include "sgtest.h"
 
@@ -274,6 +275,14 @@ GST_START_TEST(test_shipped_pipelines_parse) {
   for (const char* csv : {"/poses.csv", "/states.csv"}) {
     const std::string text = Slurp(dir + "/replay" + csv);
     ck_assert_msg(std::count(text.begin(), text.end(), '\n') == 6, "%s:\n%s", csv, text.c_str());
+  }
+  // ... and what the detector saw in each pair: both frames there, the body in view.
+  const std::vector<sg::StereoObservation> seen =
+      sg::ReadObservationCsv(dir + "/replay/observations.csv");
+  ck_assert_uint_eq(seen.size(), 5);
+  for (const auto& p : seen) {
+    ck_assert(p.left.present && p.right.present);
+    ck_assert(!p.left.markers.empty() && !p.right.markers.empty());
   }
 }
 GST_END_TEST

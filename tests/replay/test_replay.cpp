@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/observation_csv.h"
 #include "geometry/calibration.h"
 #include "pipeline_file.h"
 #include "sgtest.h"
@@ -194,15 +195,18 @@ GST_START_TEST(test_replay_matrix) {
     const std::vector<GstClockTime> left = Record(p, calib, mkv, &right);
     ck_assert(!left.empty() && !right.empty());
     const size_t expected = ExpectedPairs(left, right);
-    std::string poses[2], states[2];
+    std::string poses[2], states[2], observations[2];
+    size_t observed_pairs = 0;
     for (int run = 0; run < 2; ++run) {
       const std::string out = dir + "/replay" + std::to_string(run);
       ck_assert_int_eq(g_mkdir_with_parents(out.c_str(), 0700), 0);
       Replay(mkv, calib, out);
       poses[run] = Slurp(out + "/poses.csv");
       states[run] = Slurp(out + "/states.csv");
-      unlink((out + "/poses.csv").c_str());
-      unlink((out + "/states.csv").c_str());
+      observations[run] = Slurp(out + "/observations.csv");
+      observed_pairs = sg::ReadObservationCsv(out + "/observations.csv").size();
+      for (const char *csv : {"/poses.csv", "/states.csv", "/observations.csv"})
+        unlink((out + csv).c_str());
     }
     g_print("replay '%s': %zu + %zu frames, %zu pairs expected, %zu poses\n", p.name, left.size(),
             right.size(), expected, Rows(poses[0]));
@@ -210,7 +214,11 @@ GST_START_TEST(test_replay_matrix) {
                   Rows(poses[0]), expected);
     ck_assert_msg(Rows(states[0]) == expected, "'%s': %zu states, expected %zu", p.name,
                   Rows(states[0]), expected);
+    ck_assert_msg(observed_pairs == expected, "'%s': %zu observed pairs, expected %zu", p.name,
+                  observed_pairs, expected);
     ck_assert_msg(poses[0] == poses[1], "'%s': two replays differ (poses.csv)", p.name);
+    ck_assert_msg(observations[0] == observations[1], "'%s': two replays differ (observations.csv)",
+                  p.name);
     ck_assert_msg(states[0] == states[1], "'%s': two replays differ (states.csv)", p.name);
     // The pairs were tracked, not just counted (the clean recording sees the body throughout).
     if (std::string(p.name) == "clean")
