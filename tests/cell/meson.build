@@ -2,7 +2,7 @@
 if aravis_dep.found()
   test_fake_rig = executable('test_fake_rig', 'test_fake_rig.cpp',
     include_directories: test_inc,
-    dependencies: test_deps + [gstapp_dep])
+    dependencies: test_deps + [gstapp_dep, fake_rig_link_dep])
   test('test_fake_rig', test_fake_rig, env: test_env, suite: 'cell', timeout: 120,
     is_parallel: false)
 endif

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,10 @@ inline bool JoinNetns(const std::string& ns) {
 
 struct Frame {
   uint64_t pts = 0;
+  // The PTS (aravissrc do-timestamp=true: its arrival) on CLOCK_REALTIME, the frame stamp's
+  // clock: PTS + base time on the pipeline's clock, shifted by that clock's offset from
+  // CLOCK_REALTIME at the pull (0 without a PTS or before the pipeline has a clock).
+  int64_t arrival_realtime_ns = 0;
   sg::FrameStamp stamp;
   bool stamped = false;
   uint64_t bad_pixels = 0;  // pixels that differ from the rig's pattern
@@ -123,6 +128,15 @@ inline bool ReceivePair(int width, int height, int fps, int packet_size, double 
       GstMapInfo map;
       Frame f;
       f.pts = GST_BUFFER_PTS(b);
+      GstClock* clock = GST_BUFFER_PTS_IS_VALID(b) ? gst_element_get_clock(p) : nullptr;
+      if (clock) {
+        timespec real;
+        clock_gettime(CLOCK_REALTIME, &real);
+        const int64_t now = static_cast<int64_t>(gst_clock_get_time(clock));
+        gst_object_unref(clock);
+        f.arrival_realtime_ns = static_cast<int64_t>(f.pts + gst_element_get_base_time(p)) +
+                                (real.tv_sec * 1000000000ll + real.tv_nsec - now);
+      }
       if (gst_buffer_map(b, &map, GST_MAP_READ)) {
         if (map.size == static_cast<size_t>(width) * height) {
           f.stamped = sg::ReadFrameStamp(map.data, width, &f.stamp);

@@ -16,6 +16,7 @@
 #include "core/pose_csv.h"
 #include "geometry/body.h"
 #include "geometry/calibration.h"
+#include "link_shaping.h"
 #include "render/renderer.h"
 #include "render/rig_scene.h"
 #include "render/trajectory.h"
@@ -25,6 +26,32 @@
 static int EnvInt(const char* name, int dflt) {
   const char* v = g_getenv(name);
   return v ? std::atoi(v) : dflt;
+}
+
+// Each frame's arrival (its PTS on CLOCK_REALTIME) after its exposure, ms, sorted; without the
+// first half second (as below: the PTS of frames pulled while the pipeline starts are not
+// their arrival; one read 140 ms before its exposure).
+static std::vector<double> ArrivalAfterExposureMs(const std::vector<sgtest::Frame>& frames,
+                                                  int fps = 50) {
+  std::vector<double> ms;
+  for (size_t i = fps / 2; i < frames.size(); ++i) {
+    const sgtest::Frame& f = frames[i];
+    if (f.stamped && f.arrival_realtime_ns > 0)
+      ms.push_back((f.arrival_realtime_ns - int64_t(f.stamp.exposure_ns)) / 1e6);
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms;
+}
+
+static std::string Output(const std::string& cmd) {
+  std::string out;
+  if (FILE* f = popen(cmd.c_str(), "r")) {
+    char buf[1024];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+    pclose(f);
+  }
+  return out;
 }
 
 GST_START_TEST(test_two_cameras_through_namespaces) {
@@ -63,6 +90,13 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
       "receiver CPU %.0f %% of one core\n",
       w, h, f[0].size(), f[1].size(), seconds, f[0].size() / seconds, f[1].size() / seconds,
       100.0 * cpu / seconds);
+
+  for (int c = 0; c < 2; ++c) {  // unshaped, for comparison with test_shaped_link (printed)
+    const std::vector<double> ms = ArrivalAfterExposureMs(f[c]);
+    if (!ms.empty())
+      std::printf("camera %d: arrival after exposure min %.2f, p50 %.2f, p99 %.2f ms\n", c,
+                  ms.front(), ms[ms.size() / 2], ms[ms.size() * 99 / 100]);
+  }
 
   // Both streams arrive; a generous floor (the machine is shared), not a rate test.
   for (int c = 0; c < 2; ++c)
@@ -140,6 +174,76 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
   }
   for (const auto& kv : exposure)
     ck_assert_msg(truth_t.count(kv.second), "frame %u has no ground-truth row", kv.first);
+}
+GST_END_TEST
+
+// fake-rig --link-rate: each camera's link shaped by a tbf qdisc on the camera side. No frame
+// arrives sooner after its exposure than its bytes take at that rate (a physical lower bound;
+// the 10 % margin covers the qdisc's burst of two packets, 6 % of a frame here), and neither
+// the qdisc nor the camera's socket loses a packet at 62 % of the link (640x480 at 50 fps is
+// 123 Mbit/s of pixels; each frame ~12.5 ms on the 200 Mbit/s wire).
+GST_START_TEST(test_shaped_link) {
+  const int w = 640, h = 480, fps = 50;
+  const double seconds = 4, rate_bps = 200e6;
+  const std::string rig_bin = sgtest::BuildPath("tools/fake-rig/fake-rig");
+  ck_assert_int_eq(WEXITSTATUS(system((rig_bin + " --link-rate 5furlongs 2>/dev/null").c_str())),
+                   2);
+  const std::string prefix = "sgl" + std::to_string(getpid());
+  sgtest::RigProcess rig =
+      sgtest::StartRig(prefix, {"--scene", "pattern", "--width", std::to_string(w), "--height",
+                                std::to_string(h), "--link-rate", "200mbit"});
+  ck_assert_msg(rig.pid > 0, "fake-rig did not come up (see its stderr above)");
+  for (const char* side : {"-left", "-right"}) {
+    const std::string q = Output("tc -n " + prefix + side + " qdisc show dev cam0");
+    ck_assert_msg(q.find("tbf") != std::string::npos && q.find("rate 200Mbit") != std::string::npos,
+                  "camera%s: no 200 Mbit/s tbf on cam0: %s", side, q.c_str());
+  }
+  ck_assert_msg(sgtest::JoinNetns(prefix + "-client"), "cannot join %s-client", prefix.c_str());
+  gst_init(nullptr, nullptr);
+  std::vector<sgtest::Frame> f[2];
+  std::string error;
+  const bool ok = sgtest::ReceivePair(w, h, fps, 8192, seconds, &f[0], &f[1], &error, 10);
+  sg::LinkStats link[2] = {sg::ReadLinkStats(prefix + "-left", "cam0"),
+                           sg::ReadLinkStats(prefix + "-right", "cam0")};
+  ck_assert_int_eq(sgtest::StopRig(&rig), 0);
+  ck_assert_msg(ok, "receiving failed: %s", error.c_str());
+
+  const double wire_ms = w * h * 8.0 / rate_bps * 1e3;  // the pixels alone: 12.3 ms
+  for (int c = 0; c < 2; ++c) {
+    const std::vector<double> ms = ArrivalAfterExposureMs(f[c], fps);
+    ck_assert_msg(ms.size() >= seconds * fps * 0.3, "camera %d: only %zu stamped frames", c,
+                  ms.size());
+    std::set<uint32_t> index;
+    for (const auto& fr : f[c]) {
+      ck_assert_msg(fr.bad_pixels == 0, "camera %d frame %u: %llu pixels differ", c, fr.stamp.frame,
+                    static_cast<unsigned long long>(fr.bad_pixels));
+      index.insert(fr.stamp.frame);
+    }
+    const size_t span = *index.rbegin() - *index.begin() + 1, missing = span - index.size();
+    std::printf(
+        "shaped link 200 Mbit/s, camera %d: %zu frames, arrival after exposure min %.2f, p50 "
+        "%.2f, p99 %.2f ms (pixels alone %.2f ms on the wire); %zu of %zu instants missing; "
+        "qdisc %llu packets, dropped %llu, overlimits %llu; UDP send errors %llu\n",
+        c, ms.size(), ms.front(), ms[ms.size() / 2], ms[ms.size() * 99 / 100], wire_ms, missing,
+        span, static_cast<unsigned long long>(link[c].sent_packets),
+        static_cast<unsigned long long>(link[c].dropped),
+        static_cast<unsigned long long>(link[c].overlimits),
+        static_cast<unsigned long long>(link[c].sndbuf_errors));
+    std::fflush(stdout);
+    ck_assert_msg(ms.front() >= 0.9 * wire_ms,
+                  "camera %d: a frame arrived %.2f ms after exposure, faster than %.0f Mbit/s "
+                  "allows (%.2f ms)",
+                  c, ms.front(), rate_bps / 1e6, wire_ms);
+    // Nothing lost on the link: the qdisc sent every packet (38 a frame at packet-size 8192,
+    // with leader and trailer 40) and the camera's socket took every datagram.
+    ck_assert_msg(link[c].ok, "camera %d: no qdisc statistics", c);
+    ck_assert_uint_eq(link[c].dropped, 0);
+    ck_assert_uint_eq(link[c].sndbuf_errors, 0);
+    ck_assert_uint_ge(link[c].sent_packets, 40 * ms.size());
+    // ... and every instant between the first and the last frame arrived (a receiver starved
+    // on this shared host may still lose one: 2 % of them).
+    ck_assert_msg(missing <= span / 50, "camera %d: %zu of %zu instants missing", c, missing, span);
+  }
 }
 GST_END_TEST
 
@@ -306,6 +410,7 @@ static Suite* fake_rig_suite() {
   suite_add_tcase(s, tc);
   tcase_add_test(tc, test_two_cameras_through_namespaces);
   tcase_add_test(tc, test_leftovers_are_removed);
+  tcase_add_test(tc, test_shaped_link);
   tcase_add_test(tc, test_late_render_is_a_skipped_frame);
   tcase_add_test(tc, test_prerendered_period);
   return s;

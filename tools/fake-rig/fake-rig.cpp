@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/cpu_affinity.h"
+#include "link_shaping.h"
 #include "render/rig_scene.h"
 
 namespace {
@@ -33,6 +34,8 @@ struct Options {
   sg::RigSceneOptions scene;
   double duration_s = 0;
   int mtu = 9000;
+  std::string link_rate = "off";
+  uint64_t link_rate_bps = 0;  // 0: the veths carry frames at memory speed
   std::string ready_file;
   int rt_priority = 20;
   // The cameras' sending threads run on this CPU (-1: any): their network traffic (~230 MB/s
@@ -100,6 +103,14 @@ const char* kUsage =
     "  --epoch-ns NS        trajectory time zero, CLOCK_REALTIME ns (default: the first frame)\n"
     "  --duration S         stop after S seconds (default: run until a signal)\n"
     "  --mtu BYTES          veth MTU (default 9000: jumbo frames, aravissrc packet-size 8192)\n"
+    "  --link-rate RATE     shape each camera's link to RATE in the camera -> client direction,\n"
+    "                       as a GigE link: tc's bit rate (1gbit, 10gbit, 500mbit) or off\n"
+    "                       (default off: frames arrive at memory speed, ~5 ms after exposure).\n"
+    "                       A tbf qdisc on the camera's side (rate with 24 bytes of Ethernet\n"
+    "                       overhead a packet, burst two packets, a queue of two frames): at\n"
+    "                       1gbit a 1920x1200 frame with packet-size 8192 takes ~18.6 ms. The\n"
+    "                       final line gives each link's packets, qdisc drops and UDP send\n"
+    "                       errors (tools/fake-rig/link_shaping.h)\n"
     "  --ready-file FILE    create FILE once the cameras are up (for scripts); removed at exit\n"
     "  --rt-priority N      SCHED_FIFO priority of the cameras' sending threads, so frames leave\n"
     "                       on time on a busy host as from a real camera (default 20, 0 = off)\n"
@@ -170,6 +181,11 @@ class Namespaces {
       Must({"ip", "-n", camera(i), "link", "set", "cam0", "up"});
       Must({"ip", "-n", client(), "link", "set", cli_dev[i], "up"});
     }
+  }
+
+  // Each camera's cam0 egress (camera -> client) through `p` (link_shaping.h).
+  void Shape(const sg::TbfParams& p) {
+    for (int i = 0; i < 2; ++i) Must(sg::TbfCommand(camera(i), "cam0", p));
   }
 
  private:
@@ -277,6 +293,7 @@ int ParseArgs(int argc, char** argv, Options* o) {
     kEpoch,
     kDuration,
     kMtu,
+    kLinkRate,
     kReady,
     kCleanup,
     kQuiet
@@ -302,6 +319,7 @@ int ParseArgs(int argc, char** argv, Options* o) {
                                     {"epoch-ns", required_argument, nullptr, kEpoch},
                                     {"duration", required_argument, nullptr, kDuration},
                                     {"mtu", required_argument, nullptr, kMtu},
+                                    {"link-rate", required_argument, nullptr, kLinkRate},
                                     {"ready-file", required_argument, nullptr, kReady},
                                     {"cleanup", no_argument, nullptr, kCleanup},
                                     {"quiet", no_argument, nullptr, kQuiet},
@@ -409,6 +427,11 @@ int ParseArgs(int argc, char** argv, Options* o) {
         if (!ParseDouble(optarg, &v) || v < 576 || v > 65535) return bad("--mtu", optarg);
         o->mtu = static_cast<int>(v);
         break;
+      case kLinkRate:
+        if (!sg::ParseLinkRate(optarg, &o->link_rate_bps))
+          return bad("--link-rate (e.g. 1gbit, 500mbit, 10gbit, off; 1mbit..100gbit)", optarg);
+        o->link_rate = optarg;
+        break;
       case kReady:
         o->ready_file = optarg;
         break;
@@ -500,7 +523,13 @@ int main(int argc, char** argv) {
           static_cast<long long>(scene->period_frames()),
           std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count());
     ns.Create(opt.mtu);
+    sg::TbfParams tbf;
+    if (opt.link_rate_bps) {
+      tbf = sg::ChooseTbf(opt.link_rate_bps, opt.mtu, scene->width(), scene->height());
+      ns.Shape(tbf);
+    }
     const char* serial[2] = {"LEFT", "RIGHT"};
+    const char* cam_ip[2] = {"198.51.100.1", "198.51.100.5"};
     for (int i = 0; i < 2; ++i) {
       std::string error;
       cams[i].scene = scene.get();
@@ -515,12 +544,23 @@ int main(int argc, char** argv) {
       arv_fake_camera_write_register(fc, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
                                      static_cast<guint32>(std::llround(1e6 / opt.scene.fps)));
       arv_fake_camera_set_fill_pattern(fc, FillPattern, &cams[i]);
+      // A shaped frame waits in the qdisc, counted against the camera's non-blocking GVSP
+      // socket: let that hold the whole queue (twice: a packet's kernel size exceeds its bytes).
+      if (opt.link_rate_bps &&
+          !sg::SetGvspSendBuffer(cam_ip[i], static_cast<int>(2 * tbf.limit_bytes), &error))
+        throw std::runtime_error(std::string("camera ") + serial[i] + ": " + error);
     }
     std::printf(
         "fake-rig: ready: Aravis-Fake-LEFT at 198.51.100.1, Aravis-Fake-RIGHT at "
         "198.51.100.5, %dx%d Mono8 %.4g fps, scene %s; client namespace %s\n",
         scene->width(), scene->height(), opt.scene.fps, opt.scene.scene.c_str(),
         ns.client().c_str());
+    if (opt.link_rate_bps)
+      std::printf(
+          "fake-rig: links shaped to %s camera -> client (tbf rate %llubit burst %u limit %u "
+          "overhead %d)\n",
+          opt.link_rate.c_str(), static_cast<unsigned long long>(tbf.rate_bps), tbf.burst_bytes,
+          tbf.limit_bytes, tbf.overhead_bytes);
     std::fflush(stdout);
     if (!opt.ready_file.empty()) std::ofstream(opt.ready_file) << ns.client() << "\n";
 
@@ -618,6 +658,25 @@ int main(int argc, char** argv) {
   }
   for (auto& c : cams)
     if (c.gv) g_object_unref(c.gv);
+  if (opt.link_rate_bps && NetnsExists(ns.camera(0))) {
+    std::string line;
+    for (int i = 0; i < 2; ++i) {
+      const sg::LinkStats st = sg::ReadLinkStats(ns.camera(i), "cam0");
+      char b[256];
+      if (st.ok)
+        std::snprintf(b, sizeof b,
+                      "%s %llu packets %.1f MB, qdisc dropped %llu (overlimits %llu), UDP send "
+                      "errors %llu",
+                      i ? "right" : "left", static_cast<unsigned long long>(st.sent_packets),
+                      st.sent_bytes / 1e6, static_cast<unsigned long long>(st.dropped),
+                      static_cast<unsigned long long>(st.overlimits),
+                      static_cast<unsigned long long>(st.sndbuf_errors));
+      else
+        std::snprintf(b, sizeof b, "%s: no qdisc statistics", i ? "right" : "left");
+      line += (i ? "; " : "") + std::string(b);
+    }
+    std::fprintf(stderr, "fake-rig: link %s: %s\n", opt.link_rate.c_str(), line.c_str());
+  }
   if (scene)
     std::fprintf(stderr,
                  "fake-rig: frames left %llu, right %llu; skipped because the render was late: "
