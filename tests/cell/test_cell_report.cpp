@@ -205,6 +205,30 @@ GST_START_TEST(test_limit_cycles_and_plot) {
 }
 GST_END_TEST;
 
+GST_START_TEST(test_frame_arrival_after_exposure) {
+  // Each frame's PTS is its arrival on the pipeline clock (CLOCK_MONOTONIC, base kBase), its
+  // exposure is on CLOCK_REALTIME: the truth's two columns put one on the other's clock. The
+  // run's left frames arrive 6 ms after exposure, the first 25 60 ms; no right frame is logged.
+  const Run run = MakeRun(40, true);
+  const sg::CellReport r = sg::AnalyseCellRun(run.files);
+  ck_assert_uint_eq(r.arrival_ms[0].n, 300);
+  SG_ASSERT_NEAR(r.arrival_ms[0].p50, 6.0, 1e-9);
+  SG_ASSERT_NEAR(r.arrival_ms[0].p99, 60.0, 1e-9);
+  ck_assert_uint_eq(r.arrival_ms[1].n, 0);
+  const std::string summary = sg::FormatCellReport(r);
+  const size_t at = summary.find("frame arrival after exposure");
+  ck_assert(at != std::string::npos);
+  ck_assert(summary.find("left p50 6.00, p99 60.00 ms", at) != std::string::npos);
+  // Without the base time the PTS cannot be put on a clock: no figure, no line.
+  sg::CellRunFiles f = run.files;
+  std::ofstream(run.dir + "/nobase.txt") << "seconds=6\n";
+  f.stats = run.dir + "/nobase.txt";
+  const sg::CellReport n = sg::AnalyseCellRun(f);
+  ck_assert_uint_eq(n.arrival_ms[0].n, 0);
+  ck_assert(sg::FormatCellReport(n).find("frame arrival") == std::string::npos);
+}
+GST_END_TEST;
+
 static Suite* cell_report_suite() {
   Suite* s = suite_create("cell_report");
   TCase* tc = tcase_create("report");
@@ -213,6 +237,7 @@ static Suite* cell_report_suite() {
   tcase_add_test(tc, test_pose_error_by_exposure);
   tcase_add_test(tc, test_following_error_at_zero_and_best_lag);
   tcase_add_test(tc, test_limit_cycles_and_plot);
+  tcase_add_test(tc, test_frame_arrival_after_exposure);
   return s;
 }
 

@@ -168,10 +168,32 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
     r.hidden.push_back({start, end});
   }
 
-  // Pose accuracy. A pose's PTS is its left frame's arrival (right's if the left is missing);
-  // sg-run --latency maps it to that frame's exposure, the truth row's t_ns.
   const auto base_it = r.stats.find("base_time_ns");
   const int64_t base = base_it == r.stats.end() ? -1 : ToInt(base_it->second, "base_time_ns");
+
+  // Frame arrival after exposure. PTS + base is the pipeline clock: CLOCK_MONOTONIC, put on the
+  // frame stamp's CLOCK_REALTIME by the truth's offset between the two (median over the rows:
+  // fake-rig reads both clocks for each), or CLOCK_REALTIME itself (sg-run --realtime-clock).
+  if (!f.latency.empty() && base >= 0) {
+    int64_t mono_to_real = 0;
+    const auto clock_it = r.stats.find("clock");
+    if (clock_it == r.stats.end() || clock_it->second != "realtime") {
+      std::vector<int64_t> d;
+      for (size_t i = 0; i < truth.rows.size(); ++i)
+        d.push_back(int64_t(truth.rows[i].t_ns) - truth.t[i]);
+      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+      mono_to_real = d[d.size() / 2];
+    }
+    std::vector<double> arrival[2];
+    ForEachLatencyRow(f.latency, [&](const std::string& kind, const std::vector<long long>& v) {
+      if (kind == "frame" && (v[0] == 0 || v[0] == 1))
+        arrival[v[0]].push_back((v[1] + base + mono_to_real - v[2]) / 1e6);
+    });
+    for (int c = 0; c < 2; ++c) r.arrival_ms[c] = Summarise(arrival[c]);
+  }
+
+  // Pose accuracy. A pose's PTS is its left frame's arrival (right's if the left is missing);
+  // sg-run --latency maps it to that frame's exposure, the truth row's t_ns.
   if (!f.poses.empty()) {
     std::map<int64_t, int64_t> exposure_by_pts;
     if (!f.latency.empty()) {
@@ -492,6 +514,9 @@ std::string FormatCellReport(const CellReport& r) {
   line("frames into the tracker", "left %s, right %s; %s pairs (unpaired left %s, right %s)",
        stat("frames_left").c_str(), stat("frames_right").c_str(), stat("pairs").c_str(),
        stat("unpaired_left").c_str(), stat("unpaired_right").c_str());
+  if (r.arrival_ms[0].n || r.arrival_ms[1].n)
+    line("frame arrival after exposure", "left p50 %.2f, p99 %.2f ms; right p50 %.2f, p99 %.2f ms",
+         r.arrival_ms[0].p50, r.arrival_ms[0].p99, r.arrival_ms[1].p50, r.arrival_ms[1].p99);
   o << " the hidden marker:\n";
   line("hidden windows", "%zu; robot speed before the marker returns %.2f mm/s", r.hidden.size(),
        r.hold_speed_mm_s);
