@@ -19,6 +19,9 @@
 #   OUT=/some/dir bash scripts/virtual-cell-demo.sh
 #   DEMO_VARS="FILTER_OPTIONS='damping=60'" bash scripts/virtual-cell-demo.sh   # more pipeline
 #                                       # variables (pipelines/virtual-cell.pipeline) for sg-run
+#   LINK_RATE=1gbit bash scripts/virtual-cell-demo.sh   # each camera's link shaped as 1 GbE
+#                                       # (fake-rig --link-rate; default off: memory speed)
+#   RIG_OPTIONS="--prefix mine" bash scripts/virtual-cell-demo.sh   # more fake-rig options
 #
 # Needs root for the network namespaces. Without root it falls back to Aravis's in-process Fake
 # interface (sg-run --fake-rig; the same scene, cameras inside the pipeline process) and says so.
@@ -27,6 +30,8 @@ cd "$(dirname "$0")/.."
 ROOT=$PWD
 BUILD=${BUILD:-$ROOT/build}
 OUT=${OUT:-/tmp/sensorguide-demo}
+LINK_RATE=${LINK_RATE:-off}
+RIG_OPTIONS=${RIG_OPTIONS:-}
 # Trajectory time (s): the figure-eight (period 7 s) crosses its centre at 3.5 + 7 k s. The robot
 # engages at the first of 10.5 s and 17.5 s that leaves krc4-sim 2 s (a loaded host brings the
 # pipeline up late); the hide is 9.1 or 2.1 s later, the same phase either way, so the hand's path
@@ -122,17 +127,18 @@ INNER
 echo "virtual cell demo: figure-eight, engage at trajectory time ${ENGAGE_CHOICES// / or } s, marker hidden at ${HIDE_AT} s for 1 s, ${RUN_AFTER_ENGAGE} s engaged; files in $OUT"
 if [ "$(id -u)" = 0 ]; then
   "$BUILD/tools/fake-rig/fake-rig" $RIG_CPU --quiet --truth "$OUT/truth.csv" --hide "$HIDE_AT:1" \
-      --trajectory "$TRAJECTORY" -- env SG_RIG= SG_VARS= bash "$OUT/cell.sh" \
-      2> "$OUT/fake-rig.log"
+      --trajectory "$TRAJECTORY" --link-rate "$LINK_RATE" $RIG_OPTIONS \
+      -- env SG_RIG= SG_VARS= bash "$OUT/cell.sh" 2> "$OUT/fake-rig.log"
 else
   echo "not root: no network namespaces; using the in-process Aravis Fake interface instead"
+  [ "$LINK_RATE" = off ] || echo "LINK_RATE=$LINK_RATE ignored: the in-process cameras have no link"
   SG_RIG="--fake-rig --rig-truth $OUT/truth.csv --rig-hide $HIDE_AT:1 --rig-trajectory $TRAJECTORY" \
   SG_VARS="CAMERA_LEFT=Fake_1 CAMERA_RIGHT=Fake_1 RSI_PORT=49152" bash "$OUT/cell.sh"
 fi
 
 echo
 tail -n 1 "$OUT/sg-run.log" || true
-[ -s "$OUT/fake-rig.log" ] && tail -n 1 "$OUT/fake-rig.log"
+[ -s "$OUT/fake-rig.log" ] && { grep -h '^fake-rig: link ' "$OUT/fake-rig.log" || true; tail -n 1 "$OUT/fake-rig.log"; }
 cat "$OUT/engage.txt" 2>/dev/null || true
 sed -n '/^krc4-sim:/,$p' "$OUT/krc4-sim.log" || true
 echo
