@@ -2,7 +2,8 @@
 // and RIGHT, so `aravissrc camera-name=Aravis-Fake-LEFT` / `-RIGHT`), each in its own network
 // namespace joined by a veth pair to a client namespace where the pipeline runs. Two fake cameras
 // cannot share one namespace (both bind 255.255.255.255:3956). Both draw the same scene on one
-// trajectory clock (rig_scene.h) and the tool writes the ground truth.
+// trajectory clock (rig_scene.h) and the tool writes the ground truth. --link-rate shapes each
+// camera's link to a GigE rate (link_shaping.h).
 #include <arv.h>
 #include <fcntl.h>
 #include <getopt.h>
