@@ -141,7 +141,8 @@ LoopResult RunLoop(Cell* cell, double sg_seconds, double krc_seconds, int engage
   // The RSI exchange on CPU 0, the fake cameras' traffic on the last CPU (fake-rig's default),
   // as the demo does.
   Child sg = Spawn(SgRunArgs(*cell, "virtual-cell.pipeline", sg_seconds,
-                             {"RSI_OPTIONS=cpu-affinity=0", kHalfResGate}),
+                             {"RSI_OPTIONS=cpu-affinity=0 cycle-log=" + cell->dir + "/cycles.csv",
+                              kHalfResGate}),
                    cell->dir + "/sg-run.log");
   ck_assert_msg(WaitForRsiPort(sg.pid, 20), "rsisink did not bind: %s", Slurp(sg.err).c_str());
   // The controller starts RSI once the sensor runs (its first status line), as in a cell.
@@ -162,6 +163,9 @@ sg::CellReport Analyse(const Cell& c) {
   f.robot = c.dir + "/robot.csv";
   f.stats = c.dir + "/stats.txt";
   f.latency = c.dir + "/latency.csv";  // poses matched to the truth by exposure
+  // Limits per cycle, and the halts (a re-anchor starts a new segment): where the test has one.
+  if (g_file_test((c.dir + "/cycles.csv").c_str(), G_FILE_TEST_EXISTS))
+    f.cycle_log = c.dir + "/cycles.csv";
   f.registration = SgSourcePath("data/virtual-cell/registration.yml");
   return sg::AnalyseCellRun(f);
 }
@@ -172,7 +176,11 @@ sg::CellReport Analyse(const Cell& c) {
 GST_START_TEST(test_closed_loop_and_occlusion) {
   Cell cell;
   // Engage at 2 s of the controller (~4 s of trajectory); hidden 7..8 s; the run ends ~13 s.
-  StartCell(&cell, "sgl", {"--hide", "7:1"});
+  // The demo's figure-eight (scripts/virtual-cell-demo.sh): it fits rsisink's box and rotation
+  // cone from the engage near its centre crossing (the fake rig's default swings 10 mm below the
+  // box floor: the robot rode the face, an error of the set-up, not of the loop).
+  StartCell(&cell, "sgl",
+            {"--hide", "7:1", "--trajectory", "figure8:period=7,ax=120,ay=70,az=30,rot=15"});
   const LoopResult run = RunLoop(&cell, 14, 10, 500);
   ck_assert_msg(run.krc_rc == 0, "krc4-sim exit %d:\n%s", run.krc_rc, run.krc_log.c_str());
   ck_assert_msg(run.sg_rc == 0, "sg-run exit %d:\n%s", run.sg_rc, run.sg_log.c_str());
@@ -189,30 +197,32 @@ GST_START_TEST(test_closed_loop_and_occlusion) {
   ck_assert_int_ge(r.cycles, 2000);
   ck_assert_msg(r.answer_us_all.size() >= r.cycles * 95 / 100, "%zu answers for %zu cycles",
                 r.answer_us_all.size(), r.cycles);
-  // Tracking: nearly every pair that showed the marker gives a pose (99.2-99.4 % measured).
+  // Tracking: nearly every pair that showed the marker gives a pose (96.6 % measured on the
+  // demo's figure-eight; 99.2-99.4 % on the rig's default, which turns the marker less edge-on).
   ck_assert_msg(r.poses_visible > 200, "only %zu pairs", r.poses_visible);
-  ck_assert_msg(r.poses_visible_valid >= r.poses_visible * 95 / 100, "tracked %zu of %zu",
+  ck_assert_msg(r.poses_visible_valid >= r.poses_visible * 90 / 100, "tracked %zu of %zu",
                 r.poses_visible_valid, r.poses_visible);
   // No pose while the marker was hidden (nothing invented).
   ck_assert_uint_le(r.poses_valid, r.poses_visible_valid + 2);
   // Every pose found its exposure (the frame stamp) in sg-run's latency log.
   ck_assert_msg(r.poses_by_arrival == 0, "%zu poses matched by arrival", r.poses_by_arrival);
-  // Accuracy at half resolution, matched to the truth by exposure: 0.075 mm and 0.147 deg RMS,
-  // p95 0.177 mm (the same in every run: the render and the tracker are deterministic). Bounds
-  // ~2.5x on the p95: in about one run in ten a few poses of the first frames are tens of mm off
-  // their truth with both views agreeing (a start-up fault of the fake rig's stamps, issue 16,
-  // not yet found); three such poses make an RMS of ~5 mm, so an RMS bound would be flaky.
-  ck_assert_msg(r.pos_err_mm.p95 < 0.45, "pose error p95 %.3f mm (RMS %.3f, max %.3f)",
+  // Accuracy at half resolution, matched to the truth by exposure: 0.109 mm and 0.210 deg RMS,
+  // p95 0.233 mm (the render and the tracker are deterministic). Bounds ~2.5x on the p95: in about
+  // one run in ten a few poses of the first frames are tens of mm off their truth with both views
+  // agreeing (a start-up fault of the fake rig's stamps, issue 16, not yet found); three such poses
+  // make an RMS of ~5 mm, so an RMS bound would be flaky.
+  ck_assert_msg(r.pos_err_mm.p95 < 0.6, "pose error p95 %.3f mm (RMS %.3f, max %.3f)",
                 r.pos_err_mm.p95, r.pos_err_mm.rms, r.pos_err_mm.max);
-  ck_assert_msg(r.rot_err_deg.p95 < 1.0, "rotation error p95 %.3f deg (RMS %.3f)",
+  ck_assert_msg(r.rot_err_deg.p95 < 1.2, "rotation error p95 %.3f deg (RMS %.3f)",
                 r.rot_err_deg.p95, r.rot_err_deg.rms);
   // Following: the figure-eight peaks at ~180 mm/s; rsisink limits speed to 250 mm/s and
   // acceleration, so after removing the lag the robot stays within a few cm of the hand path.
   ck_assert_msg(r.follow_err_mm.n > 500, "following evaluated on %zu cycles", r.follow_err_mm.n);
   ck_assert_msg(r.follow_err_mm.rms < 3.5, "following RMS %.2f mm", r.follow_err_mm.rms);
-  // What the welder sees, at zero lag: 0.80 / 2.45 and 1.40 / 5.32 mm (RMS / max) in two runs on
-  // a machine loaded by other builds (the demo, at full resolution: 0.3-0.7 mm RMS); bounds 2.5x
-  // the worse. The lead time leaves no lag to speak of (0 ms fitted).
+  // What the welder sees, at zero lag: 1.28 / 4.16 and 1.65 / 4.32 mm (RMS / max) in two calm
+  // runs (the demo, at full resolution: 0.3-0.7 mm RMS); bounds 2-3x. On the rig's default
+  // trajectory it was 0.80-2.82 / 2.45-10.0 mm: the robot rode the box floor. The lead time
+  // leaves no lag to speak of (0 and -4 ms fitted).
   ck_assert_msg(r.follow_zero_mm.rms < 3.5, "zero-lag following RMS %.2f mm", r.follow_zero_mm.rms);
   ck_assert_msg(r.follow_zero_mm.max < 13.0, "zero-lag following max %.2f mm",
                 r.follow_zero_mm.max);

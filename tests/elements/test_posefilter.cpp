@@ -145,7 +145,8 @@ GST_START_TEST(test_caps_and_invalid_input) {
   ck_assert(s.flags & sg::kStateMeasurementInvalid);
   ck_assert_int_eq(gst_harness_push(h, PoseBuffer(TruePose(60 * kMs))), GST_FLOW_OK);
   s = PullState(h);
-  ck_assert_uint_eq(s.flags, 0);
+  // Fused, with nothing wrong; the second pose of the track: rates not settled yet.
+  ck_assert_uint_eq(s.flags, sg::kStateRatesUnsettled);
   guint64 n = 0;
   GstElement *filter = gst_harness_find_element(h, "posefilter");
   g_object_get(filter, "measurements", &n, NULL);
