@@ -106,9 +106,18 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
   // Every frame is the rig's drawing of that camera, pixel for pixel.
   std::map<uint32_t, uint64_t> pts[2], exposure;
   for (int c = 0; c < 2; ++c) {
+    // A frame of the other camera in this stream (seen once in a suite run): say which of the
+    // stream's frames and instants, so the next look starts from there.
+    std::string other;
+    int n_other = 0;
+    for (size_t i = 0; i < f[c].size(); ++i)
+      if (f[c][i].stamped && f[c][i].stamp.camera != c && n_other++ < 5)
+        other += " #" + std::to_string(i) + " (instant " + std::to_string(f[c][i].stamp.frame) +
+                 ", pts " + std::to_string(f[c][i].pts / 1000000) + " ms)";
+    ck_assert_msg(n_other == 0, "camera %d: %d of %zu frames carry the other camera's stamp:%s", c,
+                  n_other, f[c].size(), other.c_str());
     for (const auto& fr : f[c]) {
       ck_assert_msg(fr.stamped, "camera %d: a frame without the rig's stamp", c);
-      ck_assert_int_eq(fr.stamp.camera, c);
       ck_assert_msg(fr.bad_pixels == 0, "camera %d frame %u: %llu pixels differ", c, fr.stamp.frame,
                     static_cast<unsigned long long>(fr.bad_pixels));
       ck_assert_uint_eq(fr.stamp.exposure_ns % 20000000ull, 0);  // on the 50 fps grid
