@@ -618,8 +618,9 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
   }
 
   // The previous answer missed its cycle: the controller holds an earlier correction, so the
-  // limiter steps on from that one (one cycle's worth, never two).
-  if (have_delay && !new_session) {
+  // limiter steps on from that one (one cycle's worth, never two). After a new session's Reset
+  // there is no previous answer.
+  if (have_delay) {
     if (const Guidance::Output* held = hold_.OnTelegram(tel.ipoc, delay, min_delta_ms_)) {
       guidance_.RestoreOutput(*held);
       ++stats_.controller_late;

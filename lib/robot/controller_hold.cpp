@@ -19,7 +19,6 @@ const Guidance::Output* ControllerHold::OnTelegram(uint64_t ipoc, uint64_t delay
     held_ = last_;
     return nullptr;
   }
-  ++restored_;
   return &held_;
 }
 

@@ -28,13 +28,10 @@ class ControllerHold {
   // After answering telegram IPOC (DELAY as above) with OUT.
   void Answered(uint64_t ipoc, uint64_t delay, const Guidance::Output& out);
 
-  uint64_t restored() const { return restored_; }  // answers found late, since construction
-
  private:
   bool have_last_ = false;
   uint64_t last_ipoc_ = 0, last_delay_ = 0;
   Guidance::Output last_, held_;
-  uint64_t restored_ = 0;
 };
 
 }  // namespace sg

@@ -396,7 +396,7 @@ GST_START_TEST(test_late_answers_held) {
     double applied[6] = {0, 0, 0, 0, 0, 0};  // the controller's correction
     Eigen::Vector3d prev_applied = Eigen::Vector3d::Zero();
     RKorr last_applied;  // the absolute correction of the last answer applied
-    uint64_t delay = 0, late = 0;
+    uint64_t delay = 0, late = 0, restored = 0;
     double worst_step = 0;
     int64_t now = 1000000000;
     BodyPose body;
@@ -414,8 +414,10 @@ GST_START_TEST(test_late_answers_held) {
       bool on_time = false;
       RKorr out;
       if (!superseded) {
-        if (const Guidance::Output* held = hold.OnTelegram(ipoc, delay, cycle_ms))
+        if (const Guidance::Output* held = hold.OnTelegram(ipoc, delay, cycle_ms)) {
           g.RestoreOutput(*held);
+          ++restored;
+        }
         out = g.Step(now, dt, &body, now, mode);
         hold.Answered(ipoc, delay, g.output());
         on_time = !answer_late;
@@ -436,9 +438,9 @@ GST_START_TEST(test_late_answers_held) {
         "late answers, %s, %llu ms cycle: %llu late, %llu restored, largest step %.4f mm "
         "(limit %.4f)\n",
         relative ? "relative" : "absolute", static_cast<unsigned long long>(cycle_ms),
-        static_cast<unsigned long long>(late), static_cast<unsigned long long>(hold.restored()),
+        static_cast<unsigned long long>(late), static_cast<unsigned long long>(restored),
         worst_step, lp.max_speed_mm_s * dt);
-    ck_assert_uint_gt(hold.restored(), 100);
+    ck_assert_uint_gt(restored, 100);
     ck_assert_msg(worst_step <= lp.max_speed_mm_s * dt * (1 + 1e-9) + 1e-9,
                   "seed %llu: a step of %.4f mm, the speed limit allows %.4f",
                   static_cast<unsigned long long>(seed), worst_step, lp.max_speed_mm_s * dt);
