@@ -128,9 +128,13 @@ GstFlowReturn PreviewBranch::OnSample(GstAppSink* sink, gpointer data) {
   std::string error;
   if (buf && gst_buffer_map(buf, &map, GST_MAP_READ)) {
     FILE* f = std::fopen(tmp.c_str(), "wb");
-    const bool wrote = f && std::fwrite(map.data, 1, map.size, f) == map.size;
-    const int err = errno;
-    if ((f && std::fclose(f) != 0) || !wrote)
+    bool wrote = f && std::fwrite(map.data, 1, map.size, f) == map.size;
+    int err = errno;  // of fopen or fwrite; fclose's own when only the final flush fails
+    if (f && std::fclose(f) != 0 && wrote) {
+      wrote = false;
+      err = errno;
+    }
+    if (!wrote)
       error = "cannot write " + tmp + ": " + std::strerror(err);
     else if (std::rename(tmp.c_str(), self->path_.c_str()) != 0)
       error = "cannot replace " + self->path_ + ": " + std::strerror(errno);
