@@ -43,17 +43,6 @@ static std::vector<double> ArrivalAfterExposureMs(const std::vector<sgtest::Fram
   return ms;
 }
 
-static std::string Output(const std::string& cmd) {
-  std::string out;
-  if (FILE* f = popen(cmd.c_str(), "r")) {
-    char buf[1024];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-    pclose(f);
-  }
-  return out;
-}
-
 GST_START_TEST(test_two_cameras_through_namespaces) {
   const int w = EnvInt("SG_RIG_WIDTH", 640), h = EnvInt("SG_RIG_HEIGHT", 480);
   const double seconds = EnvInt("SG_RIG_SECONDS", 6);
@@ -204,7 +193,7 @@ GST_START_TEST(test_shaped_link) {
                                 std::to_string(h), "--link-rate", "200mbit"});
   ck_assert_msg(rig.pid > 0, "fake-rig did not come up (see its stderr above)");
   for (const char* side : {"-left", "-right"}) {
-    const std::string q = Output("tc -n " + prefix + side + " qdisc show dev cam0");
+    const std::string q = sg::CommandOutput("tc -n " + prefix + side + " qdisc show dev cam0");
     ck_assert_msg(q.find("tbf") != std::string::npos && q.find("rate 200Mbit") != std::string::npos,
                   "camera%s: no 200 Mbit/s tbf on cam0: %s", side, q.c_str());
   }

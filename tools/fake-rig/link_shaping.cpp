@@ -114,9 +114,7 @@ bool SetGvspSendBuffer(const std::string& ipv4, int bytes, std::string* error) {
   return true;
 }
 
-namespace {
-
-std::string Capture(const std::string& cmd) {
+std::string CommandOutput(const std::string& cmd) {
   std::string out;
   if (FILE* f = popen(cmd.c_str(), "r")) {
     char buf[4096];
@@ -127,12 +125,11 @@ std::string Capture(const std::string& cmd) {
   return out;
 }
 
-}  // namespace
-
 LinkStats ReadLinkStats(const std::string& ns, const std::string& dev) {
   // ns and dev are fake-rig's own names (a-z, 0-9, _ and -): safe in a shell command.
   LinkStats s;
-  const std::string tc = Capture("tc -s -n " + ns + " qdisc show dev " + dev + " 2>/dev/null");
+  const std::string tc =
+      CommandOutput("tc -s -n " + ns + " qdisc show dev " + dev + " 2>/dev/null");
   // " Sent 123 bytes 45 pkt (dropped 0, overlimits 12 requeues 0)"
   const size_t at = tc.find(" Sent ");
   unsigned long long b, p, d, o;
@@ -146,7 +143,7 @@ LinkStats ReadLinkStats(const std::string& ns, const std::string& dev) {
     s.ok = true;
   }
   // /proc/net/snmp: a "Udp:" line of names, then one of values.
-  std::istringstream snmp(Capture("ip netns exec " + ns + " cat /proc/net/snmp 2>/dev/null"));
+  std::istringstream snmp(CommandOutput("ip netns exec " + ns + " cat /proc/net/snmp 2>/dev/null"));
   std::string names, values, line;
   while (std::getline(snmp, line)) {
     if (line.rfind("Udp:", 0) != 0) continue;

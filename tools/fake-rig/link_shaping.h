@@ -54,6 +54,9 @@ struct LinkStats {
   uint64_t sent_bytes = 0, sent_packets = 0, dropped = 0, overlimits = 0;
   uint64_t sndbuf_errors = 0;  // the namespace's Udp SndbufErrors: datagrams the camera lost
 };
+// What the shell command CMD prints on its standard output ("" if it cannot run).
+std::string CommandOutput(const std::string& cmd);
+
 // The qdisc's counters on `dev` (tc -s) and the namespace's UDP send-buffer errors.
 LinkStats ReadLinkStats(const std::string& ns, const std::string& dev);
 
