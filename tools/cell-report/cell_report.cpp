@@ -171,6 +171,17 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
   const auto base_it = r.stats.find("base_time_ns");
   const int64_t base = base_it == r.stats.end() ? -1 : ToInt(base_it->second, "base_time_ns");
 
+  // sg-run --latency's stamped frames, read once: the arrival figure and the pose accuracy below
+  // both use them.
+  struct StampedFrame {
+    long long camera, pts, exposure;
+  };
+  std::vector<StampedFrame> frames;
+  if (!f.latency.empty())
+    ForEachLatencyRow(f.latency, [&](const std::string& kind, const std::vector<long long>& v) {
+      if (kind == "frame") frames.push_back({v[0], v[1], v[2]});
+    });
+
   // Frame arrival after exposure. PTS + base is the pipeline clock: CLOCK_MONOTONIC, put on the
   // frame stamp's CLOCK_REALTIME by the truth's offset between the two (median over the rows:
   // fake-rig reads both clocks for each), or CLOCK_REALTIME itself (sg-run --realtime-clock).
@@ -185,10 +196,9 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
       mono_to_real = d[d.size() / 2];
     }
     std::vector<double> arrival[2];
-    ForEachLatencyRow(f.latency, [&](const std::string& kind, const std::vector<long long>& v) {
-      if (kind == "frame" && (v[0] == 0 || v[0] == 1))
-        arrival[v[0]].push_back((v[1] + base + mono_to_real - v[2]) / 1e6);
-    });
+    for (const StampedFrame& fr : frames)
+      if (fr.camera == 0 || fr.camera == 1)
+        arrival[fr.camera].push_back((fr.pts + base + mono_to_real - fr.exposure) / 1e6);
     for (int c = 0; c < 2; ++c) r.arrival_ms[c] = Summarise(arrival[c]);
   }
 
@@ -197,10 +207,8 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
   if (!f.poses.empty()) {
     std::map<int64_t, int64_t> exposure_by_pts;
     if (!f.latency.empty()) {
-      ForEachLatencyRow(f.latency, [&](const std::string& kind, const std::vector<long long>& v) {
-        if (kind == "frame" && (v[0] == 0 || !exposure_by_pts.count(v[1])))
-          exposure_by_pts[v[1]] = v[2];
-      });
+      for (const StampedFrame& fr : frames)
+        if (fr.camera == 0 || !exposure_by_pts.count(fr.pts)) exposure_by_pts[fr.pts] = fr.exposure;
       if (exposure_by_pts.empty())
         r.notes.push_back("pose accuracy: no stamped frames in " + f.latency);
     } else {
