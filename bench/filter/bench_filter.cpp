@@ -14,8 +14,9 @@
 // The seed's q and r are tuned by grid search on a different random seed (training run):
 // position q, r minimise the position RMS; the sine/cosine q, r the rotation RMS.
 //
-// bench_filter [--seconds S] [--random-seed N] [--train-random-seed N] [--tune-eskf]
-// (--seed and --train-seed are the old names)
+// bench_filter [--seconds S] [--random-seed N] [--train-random-seed N] [--tune-eskf] [--ahead MS]
+// (--seed and --train-seed are the old names). --ahead: each query, and its truth, that far past
+// the robot instant, as rsisink asks (~52 ms: two cycles and the lead time).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -41,6 +42,9 @@ using sg::FilterConfig;
 using sg::FilterModel;
 constexpr int64_t kMs = 1000000;
 constexpr int64_t kTick = 4 * kMs, kFrame = 20 * kMs;
+// --ahead: queries (and the truth they are held against) this far past each robot instant, as
+// rsisink asks (two cycles and the lead time, ~52 ms); 0: the instant itself.
+int64_t g_ahead_ns = 0;
 
 struct Sim {
   std::vector<sg::MarkerPose> meas;
@@ -86,7 +90,7 @@ Sim Simulate(const sg::Trajectory& traj, double seconds, uint64_t seed, bool out
     s.meas.push_back(m);
     s.arrival.push_back(arrival);
   }
-  for (int64_t t = 0; t < s.duration_ns; t += kTick) s.truth.push_back(traj.At(t));
+  for (int64_t t = 0; t < s.duration_ns; t += kTick) s.truth.push_back(traj.At(t + g_ahead_ns));
   return s;
 }
 
@@ -119,11 +123,11 @@ Result Run(const FilterConfig& cfg, const Sim& sim, const sg::Trajectory& traj, 
     }
     if (full) {
       const auto a = std::chrono::steady_clock::now();
-      out[i] = f.Query(t);
+      out[i] = f.Query(t + g_ahead_ns);
       const auto b = std::chrono::steady_clock::now();
       qtime.push_back(std::chrono::duration<double, std::nano>(b - a).count());
     } else {
-      out[i] = f.Query(t);
+      out[i] = f.Query(t + g_ahead_ns);
     }
   }
   Result r;
@@ -219,7 +223,8 @@ Result Run(const FilterConfig& cfg, const Sim& sim, const sg::Trajectory& traj, 
     int c = 0;
     for (size_t i = warm; i < n; i += 2)
       if (moving[i] && use[i]) {
-        s += (P(out[i]) - traj.At(static_cast<int64_t>(i) * kTick - tau * kMs).position_mm)
+        s += (P(out[i]) -
+              traj.At(static_cast<int64_t>(i) * kTick + g_ahead_ns - tau * kMs).position_mm)
                  .squaredNorm();
         ++c;
       }
@@ -265,10 +270,12 @@ int main(int argc, char** argv) {
       train_seed = std::atoll(argv[++i]);
     else if (!std::strcmp(argv[i], "--tune-eskf"))
       tune_eskf = true;
+    else if (!std::strcmp(argv[i], "--ahead") && i + 1 < argc)
+      g_ahead_ns = static_cast<int64_t>(std::atof(argv[++i]) * 1e6);
     else {
       std::fprintf(stderr,
                    "usage: %s [--seconds S] [--random-seed N] [--train-random-seed N] "
-                   "[--tune-eskf]\n",
+                   "[--tune-eskf] [--ahead MS]\n",
                    argv[0]);
       return 2;
     }
@@ -357,7 +364,11 @@ int main(int argc, char** argv) {
     Print("seed (element default)", Run(seed_default, sim, *traj, true));
     const Result re = Run(FilterConfig{}, sim, *traj, true);
     Print("eskf (default)", re);
-    // The adaptivity choice: each model alone (no IMM), and one CV model with a middle noise.
+    // The adaptivity choice: the IMM without its smooth moving model, each model alone (no
+    // IMM), and one CV model with a middle noise.
+    FilterConfig two;
+    two.smooth_jerk_noise = 0;
+    Print("eskf, two models", Run(two, sim, *traj, true));
     FilterConfig single;
     single.fixed_model = 1;
     Print("eskf moving model only", Run(single, sim, *traj, true));

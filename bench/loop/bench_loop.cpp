@@ -19,7 +19,10 @@
 // Trajectories: figure8 (period set for the peak speed) and hand (vmin = vmax = the peak),
 // at about 50, 150 and 250 mm/s peak.
 //
-// bench_loop [--seconds S] [--speeds 50,150,250] [--trajectories figure8,hand]
+// bench_loop [--seconds S] [--speeds 50,150,250] [--trajectories figure8,hand] [--project-only]
+//            [--sink PROPERTY=VALUE]... [--filter PROPERTY=VALUE]...
+// --sink / --filter set rsisink / posefilter properties of the project's arm (e.g. limits sized
+// for a trajectory, or a filter setting against the default, in one run each).
 #include <gst/gst.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -62,6 +65,8 @@ struct Case {
   std::string trajectory;  // figure8 / hand
   double peak_mm_s = 0;
   bool seed_baseline = false;
+  std::vector<std::pair<std::string, std::string>> sink_props;    // the project arm's --sink
+  std::vector<std::pair<std::string, std::string>> filter_props;  // and --filter
 };
 
 struct Outcome {
@@ -134,6 +139,14 @@ Outcome RunCase(const Case& c, double seconds, const std::string& dir) {
   unlink(cycle_log.c_str());
   const bool have_cycle_log = g_object_class_find_property(G_OBJECT_GET_CLASS(sink), "cycle-log");
   if (have_cycle_log) g_object_set(sink, "cycle-log", cycle_log.c_str(), NULL);
+  for (const auto& [k, v] : c.sink_props)
+    gst_util_set_object_arg(G_OBJECT(sink), k.c_str(), v.c_str());
+  if (!c.filter_props.empty()) {
+    GstElement* filter = gst_bin_get_by_name(GST_BIN(pipeline), "filter");
+    for (const auto& [k, v] : c.filter_props)
+      gst_util_set_object_arg(G_OBJECT(filter), k.c_str(), v.c_str());
+    gst_object_unref(filter);
+  }
   if (c.seed_baseline) {
     SetIfExists(sink, "lead-time", 0);
     SetIfExists(sink, "max-speed", 2000);
@@ -280,12 +293,31 @@ int main(int argc, char** argv) {
   double seconds = 16;
   std::vector<std::string> trajectories = {"figure8", "hand"};
   std::vector<double> speeds = {50, 150, 250};
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
+  std::vector<std::pair<std::string, std::string>> sink_props, filter_props;
+  bool with_seed = true;
+  for (int i = 1; i < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--project-only") {  // no seed arm: comparing settings of the project's approach
+      with_seed = false;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "bench_loop: %s wants a value\n", a.c_str());
+      return 2;
+    }
+    const std::string v = argv[i + 1];
     if (a == "--seconds") {
       seconds = std::atof(v.c_str());
     } else if (a == "--trajectories") {
       trajectories = Split(v);
+    } else if (a == "--sink" || a == "--filter") {
+      const size_t eq = v.find('=');
+      if (eq == std::string::npos) {
+        std::fprintf(stderr, "bench_loop: %s wants PROPERTY=VALUE, not %s\n", a.c_str(), v.c_str());
+        return 2;
+      }
+      (a == "--sink" ? sink_props : filter_props).push_back({v.substr(0, eq), v.substr(eq + 1)});
     } else if (a == "--speeds") {
       speeds.clear();
       for (const auto& s : Split(v)) speeds.push_back(std::atof(s.c_str()));
@@ -309,8 +341,12 @@ int main(int argc, char** argv) {
   for (const auto& t : trajectories) {
     for (double v : speeds) {
       Outcome o[2];
-      for (int s = 0; s < 2; ++s) {
-        Case c{t, v, s == 1};
+      for (int s = 0; s < (with_seed ? 2 : 1); ++s) {
+        Case c;
+        c.trajectory = t;
+        c.peak_mm_s = v;
+        c.seed_baseline = s == 1;
+        if (s == 0) c.sink_props = sink_props, c.filter_props = filter_props;
         const std::string sub = std::string(dir) + "/" + t + "-" + std::to_string(int(v)) +
                                 (c.seed_baseline ? "-seed" : "-project");
         mkdir(sub.c_str(), 0755);
@@ -332,7 +368,7 @@ int main(int argc, char** argv) {
                     r.follow_zero_mm.max, r.follow_err_mm.rms, r.lag_ms, lim, r.answers_late);
         std::fflush(stdout);
       }
-      if (o[0].ok && o[1].ok && o[0].report.follow_zero_mm.rms > 0)
+      if (with_seed && o[0].ok && o[1].ok && o[0].report.follow_zero_mm.rms > 0)
         std::printf(
             "%-8s %6.0f %6s | seed/project zero-lag RMS x%.2f, max x%.2f\n", t.c_str(), v, "",
             o[1].report.follow_zero_mm.rms / o[0].report.follow_zero_mm.rms,

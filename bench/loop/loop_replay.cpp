@@ -18,7 +18,8 @@
 //   loop_replay [--set "key=value ..."]... [--keep DIR] RUN_DIR...
 // RUN_DIR: a demo's OUT (truth.csv, poses.csv, robot.csv, stats.txt, latency.csv, cycles.csv).
 // Each --set is one more arm beside the defaults; keys: FilterConfig fields (fresh_age_ms,
-// horizon_ms, damping_ms, move_jerk_noise, quiet_accel_noise, timing_noise_ms, gate,
+// horizon_ms, damping_ms, move_jerk_noise, move_angular_jerk_noise, smooth_jerk_noise,
+// smooth_angular_jerk_noise, mode_sojourn_ms, quiet_accel_noise, timing_noise_ms, gate,
 // max_age_ms) and lead_ms (rsisink lead-time). --keep writes each arm's robot.csv and cycle log
 // under DIR/<run>-<arm>/.
 #include <sys/stat.h>
@@ -62,6 +63,10 @@ bool SetKey(Arm* arm, const std::string& key, double v) {
       {"horizon_ms", &sg::FilterConfig::horizon_ms},
       {"damping_ms", &sg::FilterConfig::damping_ms},
       {"move_jerk_noise", &sg::FilterConfig::move_jerk_noise},
+      {"move_angular_jerk_noise", &sg::FilterConfig::move_angular_jerk_noise},
+      {"smooth_jerk_noise", &sg::FilterConfig::smooth_jerk_noise},
+      {"smooth_angular_jerk_noise", &sg::FilterConfig::smooth_angular_jerk_noise},
+      {"mode_sojourn_ms", &sg::FilterConfig::mode_sojourn_ms},
       {"quiet_accel_noise", &sg::FilterConfig::quiet_accel_noise},
       {"timing_noise_ms", &sg::FilterConfig::timing_noise_ms},
       {"gate", &sg::FilterConfig::gate},
@@ -197,6 +202,17 @@ void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
   if (!robot_csv.Flush()) throw std::runtime_error(robot_csv.error());
 }
 
+// Poses the arm's filter rejects as outliers (each run's poses are all real: a setting that
+// rejects more throws measurements away).
+uint64_t Rejected(const Run& run, const sg::FilterConfig& config) {
+  sg::FilterConfig fc = config;
+  fc.frame_period_ms = 20;
+  sg::PoseFilter filter(fc);
+  for (const sg::LoopSimInput::Measurement& m : run.in.measurements)
+    filter.Update(m.pose, uint64_t(m.arrival_ns - run.in.base_ns));
+  return filter.rejected();
+}
+
 // How closely the replayed filter reproduces the live one: its state after each measurement
 // against posefilter's logged state (states.csv) for the same pose.
 void CheckFilter(const Run& run) {
@@ -278,6 +294,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::vector<std::vector<sg::CellReport>> results(arms.size() + 1);
+  std::vector<uint64_t> rejected(arms.size() + 1, 0);  // per arm, summed over the runs
   std::printf("following error at zero lag, RMS / max mm (best-fit lag ms), per run\n");
   for (const std::string& dir : dirs) {
     try {
@@ -290,6 +307,7 @@ int main(int argc, char** argv) {
         mkdir(out.c_str(), 0755);
         Replay(run, arms[a], out);
         results[a + 1].push_back(Analyse(dir, out));
+        rejected[a + 1] += Rejected(run, arms[a].filter);
         if (keep.empty()) {
           std::remove((out + "/robot.csv").c_str());
           std::remove((out + "/cycles.csv").c_str());
@@ -311,7 +329,9 @@ int main(int argc, char** argv) {
       mx += r.follow_zero_mm.max;
     }
     const double n = double(results[a].size());
-    std::printf("   mean %5.2f / %5.2f\n", rms / n, mx / n);
+    std::printf("   mean %5.2f / %5.2f", rms / n, mx / n);
+    if (a > 0) std::printf(", %.1f poses rejected per run", double(rejected[a]) / n);
+    std::printf("\n");
   }
   return 0;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/kuka_rotation.h"
 
@@ -51,17 +52,17 @@ void BoxPlus(EskfFilter::Model* m, const VecN& d) {
 }
 
 // Moment-matched combination of models (weights sum to 1), linearised around model `ref`.
-EskfFilter::Model Mix(const std::array<EskfFilter::Model, 2>& ms, const double* w, int ref) {
-  VecN d[2];
+EskfFilter::Model Mix(const EskfFilter::Models& ms, int n, const double* w, int ref) {
+  VecN d[EskfFilter::kMaxModels];
   VecN mean = VecN::Zero();
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < n; ++i) {
     d[i] = BoxMinus(ms[i], ms[ref]);
     mean += w[i] * d[i];
   }
   EskfFilter::Model out = ms[ref];
   BoxPlus(&out, mean);
   out.P.setZero();
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < n; ++i) {
     const VecN e = d[i] - mean;
     out.P += w[i] * (ms[i].P + e * e.transpose());
   }
@@ -128,11 +129,21 @@ Vector3d LogRotation(const Quaterniond& q_in) {
   return (2.0 * std::atan2(s, q.w()) / s) * xyz;
 }
 
+int EskfFilter::MostLikely(const Core& c) const {
+  int best = 0;
+  for (int j = 1; j < models_; ++j)
+    if (c.mu[j] > c.mu[best]) best = j;
+  return best;
+}
+
 EskfFilter::EskfFilter(const FilterConfig& config) : config_(config) {
   q_quiet_[0] = std::pow(config.quiet_accel_noise, 2);
   q_quiet_[1] = std::pow(config.quiet_angular_noise * kDeg, 2);
-  q_move_[0] = std::pow(config.move_jerk_noise, 2);
-  q_move_[1] = std::pow(config.move_angular_jerk_noise * kDeg, 2);
+  q_jerk_[1][0] = std::pow(config.move_jerk_noise, 2);
+  q_jerk_[1][1] = std::pow(config.move_angular_jerk_noise * kDeg, 2);
+  q_jerk_[2][0] = std::pow(config.smooth_jerk_noise, 2);
+  q_jerk_[2][1] = std::pow(config.smooth_angular_jerk_noise * kDeg, 2);
+  models_ = config.smooth_jerk_noise > 0 && config.smooth_angular_jerk_noise > 0 ? 3 : 2;
   Reset();
 }
 
@@ -206,7 +217,8 @@ void EskfFilter::Init(Core* c, const Measurement& z, const Measurement* prev,
   }
   const bool two = dt > 0 && dt <= 0.1, three = two && dt2 > 0 && dt2 <= 0.1;
   c->fused = 1 + (two ? 1 : 0) + (three ? 1 : 0);
-  for (Model& m : c->m) {
+  for (int j = 0; j < models_; ++j) {
+    Model& m = c->m[j];
     m = Model{};
     m.p = z.p;
     m.v = v0;
@@ -220,12 +232,18 @@ void EskfFilter::Init(Core* c, const Measurement& z, const Measurement* prev,
     m.P.block<3, 3>(kW, kW) = Pw;
     m.P.block<3, 3>(kAl, kAl) = Pal;
   }
-  c->m[1].a = a0;  // only the moving model carries an acceleration
-  c->m[1].al = al0;
-  c->mu = config_.fixed_model == 0   ? std::array<double, 2>{{1.0, 0.0}}
-          : config_.fixed_model == 1 ? std::array<double, 2>{{0.0, 1.0}}
-          : moving                   ? std::array<double, 2>{{0.1, 0.9}}
-                                     : std::array<double, 2>{{0.5, 0.5}};
+  for (int j = 1; j < models_; ++j) {  // only the moving models carry an acceleration
+    c->m[j].a = a0;
+    c->m[j].al = al0;
+  }
+  // The prior: quiet 0.5 (0.1 when the first poses move), the rest shared by the moving models.
+  c->mu.fill(0.0);
+  if (config_.fixed_model >= 0 && config_.fixed_model < models_) {
+    c->mu[config_.fixed_model] = 1.0;
+  } else {
+    c->mu[0] = moving ? 0.1 : 0.5;
+    for (int j = 1; j < models_; ++j) c->mu[j] = (1.0 - c->mu[0]) / (models_ - 1);
+  }
   c->initialised = true;
   c->t_ns = z.t_ns;
   c->sequence = z.sequence;
@@ -233,7 +251,7 @@ void EskfFilter::Init(Core* c, const Measurement& z, const Measurement* prev,
 }
 
 void EskfFilter::Predict(Model* m, int model, double dt) const {
-  const bool ca = model == 1;
+  const bool ca = model >= 1;
   const MatN F = Transition(dt, m->w, m->al, ca);
   if (ca) {
     m->p += m->v * dt + 0.5 * dt * dt * m->a;
@@ -248,8 +266,8 @@ void EskfFilter::Predict(Model* m, int model, double dt) const {
   }
   m->P = F * m->P * F.transpose();
   if (ca) {
-    AddWhiteJerk(&m->P, kP, dt, q_move_[0]);
-    AddWhiteJerk(&m->P, kT, dt, q_move_[1]);
+    AddWhiteJerk(&m->P, kP, dt, q_jerk_[model][0]);
+    AddWhiteJerk(&m->P, kT, dt, q_jerk_[model][1]);
   } else {
     AddWhiteAccel(&m->P, kP, dt, q_quiet_[0]);
     AddWhiteAccel(&m->P, kT, dt, q_quiet_[1]);
@@ -274,26 +292,30 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
 
   // IMM interaction: Markov switching with a mean sojourn time, for any dt (none when one
   // model is fixed).
+  const int n = models_;
   const double stay = config_.fixed_model >= 0
                           ? 1.0
                           : std::exp(-dt / std::max(1e-3, config_.mode_sojourn_ms * 1e-3));
-  const double pi[2][2] = {{stay, 1 - stay}, {1 - stay, stay}};  // pi[from][to]
-  std::array<Model, 2> pred;
-  double cbar[2];
-  for (int j = 0; j < 2; ++j) {
-    cbar[j] = std::max(1e-300, pi[0][j] * c->mu[0] + pi[1][j] * c->mu[1]);
-    const double w[2] = {pi[0][j] * c->mu[0] / cbar[j], pi[1][j] * c->mu[1] / cbar[j]};
-    pred[j] = Mix(c->m, w, j);
+  const double leave = (1 - stay) / (n - 1);  // to each other model
+  Models pred;
+  double cbar[kMaxModels];
+  for (int j = 0; j < n; ++j) {
+    cbar[j] = 0;
+    double w[kMaxModels];
+    for (int i = 0; i < n; ++i) cbar[j] += (w[i] = (i == j ? stay : leave) * c->mu[i]);
+    cbar[j] = std::max(1e-300, cbar[j]);
+    for (int i = 0; i < n; ++i) w[i] /= cbar[j];
+    pred[j] = Mix(c->m, n, w, j);
     Predict(&pred[j], j, dt);
   }
 
-  Vec6 y[2];
-  Mat6 S[2], R[2];
-  double nis[2], logdet[2];
-  Eigen::LDLT<Mat6> ldlt[2];
+  Vec6 y[kMaxModels];
+  Mat6 S[kMaxModels], R[kMaxModels];
+  double nis[kMaxModels], logdet[kMaxModels];
+  Eigen::LDLT<Mat6> ldlt[kMaxModels];
   const double st =
       config_.dejitter && config_.frame_period_ms > 0 ? config_.timing_noise_ms * 1e-3 : 0.0;
-  for (int j = 0; j < 2; ++j) {
+  for (int j = 0; j < n; ++j) {
     y[j].head<3>() = z.p - pred[j].p;
     y[j].tail<3>() = LogRotation(z.q * pred[j].q.conjugate());
     // The measurement's time is known to timing_noise only: the pose is uncertain along the
@@ -312,8 +334,10 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
     logdet[j] = ldlt[j].vectorD().array().log().sum();
   }
   // Gate on the model that explains the pose best (a real motion must pass the moving model).
-  int best = nis[0] <= nis[1] ? 0 : 1;
-  if (config_.fixed_model >= 0) best = config_.fixed_model;
+  int best = 0;
+  for (int j = 1; j < n; ++j)
+    if (nis[j] < nis[best]) best = j;
+  if (config_.fixed_model >= 0 && config_.fixed_model < n) best = config_.fixed_model;
 
   uint32_t reject = 0;
   if (config_.gate > 0 && !(nis[best] <= config_.gate)) reject |= kStateOutlierRejected;
@@ -332,12 +356,14 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
         const Matrix3d L = llt.matrixL();
         return -0.5 * r.dot(llt.solve(r)) - L.diagonal().array().log().sum();
       };
-      double lin[2];
-      for (int j = 0; j < 2; ++j)
+      double lin[kMaxModels], lmax = -std::numeric_limits<double>::infinity();
+      for (int j = 0; j < n; ++j) {
         lin[j] = std::log(cbar[j]) + log_density(y[j].segment<3>(o), S[j].block<3, 3>(o, o));
-      const double lmax = std::max(lin[0], lin[1]);
-      const double inlier =
-          std::log1p(-eps) + lmax + std::log(std::exp(lin[0] - lmax) + std::exp(lin[1] - lmax));
+        lmax = std::max(lmax, lin[j]);
+      }
+      double sum = 0;
+      for (int j = 0; j < n; ++j) sum += std::exp(lin[j] - lmax);
+      const double inlier = std::log1p(-eps) + lmax + std::log(sum);
       const double outlier =
           std::log(eps) + log_density(y[best].segment<3>(o),
                                       S[best].block<3, 3>(o, o) + Matrix3d::Identity() * so * so);
@@ -347,7 +373,7 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
   if (y[best].head<3>().norm() > config_.max_jump_mm ||
       y[best].tail<3>().norm() > config_.max_jump_deg * kDeg)
     reject |= kStateJumpRejected;
-  const Model& last = c->m[c->mu[0] >= c->mu[1] ? 0 : 1];
+  const Model& last = c->m[MostLikely(*c)];
   if ((z.p - last.p).norm() > config_.reject_speed_mm_s * dt ||
       LogRotation(z.q * last.q.conjugate()).norm() > config_.reject_angular_speed_deg_s * kDeg * dt)
     reject |= kStateJumpRejected;
@@ -363,8 +389,8 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
     return reject;
   }
 
-  double loglik[2];
-  for (int j = 0; j < 2; ++j) {
+  double loglik[kMaxModels];
+  for (int j = 0; j < n; ++j) {
     Model& m = pred[j];
     Eigen::Matrix<double, N, 6> PHt;
     PHt.leftCols<3>() = m.P.middleCols<3>(kP);
@@ -378,11 +404,12 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
     m.P = 0.5 * (m.P + m.P.transpose());
     loglik[j] = -0.5 * (nis[j] + logdet[j]);
   }
-  const double lmax = std::max(loglik[0], loglik[1]);
-  double mu[2], sum = 0;
-  for (int j = 0; j < 2; ++j) sum += (mu[j] = cbar[j] * std::exp(loglik[j] - lmax));
+  double lmax = loglik[0];
+  for (int j = 1; j < n; ++j) lmax = std::max(lmax, loglik[j]);
+  double mu[kMaxModels], sum = 0;
+  for (int j = 0; j < n; ++j) sum += (mu[j] = cbar[j] * std::exp(loglik[j] - lmax));
   if (config_.fixed_model < 0)
-    for (int j = 0; j < 2; ++j) c->mu[j] = std::clamp(mu[j] / sum, 1e-6, 1 - 1e-6);
+    for (int j = 0; j < n; ++j) c->mu[j] = std::clamp(mu[j] / sum, 1e-6, 1 - 1e-6);
   c->m = pred;
   c->t_ns = z.t_ns;
   c->sequence = z.sequence;
@@ -429,7 +456,7 @@ EskfSnapshot EskfFilter::Snapshot() const {
   s.sequence = core_.sequence;
   s.flags = core_.flags;
   if (core_.initialised && core_.fused < kRatesSettle) s.flags |= kStateRatesUnsettled;
-  const Model m = Mix(core_.m, core_.mu.data(), core_.mu[0] >= core_.mu[1] ? 0 : 1);
+  const Model m = Mix(core_.m, models_, core_.mu.data(), MostLikely(core_));
   for (int k = 0; k < 3; ++k) {
     s.p[k] = m.p[k];
     s.v[k] = m.v[k];
@@ -444,9 +471,10 @@ EskfSnapshot EskfFilter::Snapshot() const {
   Eigen::Map<Eigen::Matrix<double, N, N, Eigen::RowMajor>>(s.P) = m.P;
   for (int k = 0; k < 2; ++k) {
     s.q_quiet[k] = core_.mu[0] * q_quiet_[k];
-    s.q_move[k] = core_.mu[1] * q_move_[k];
+    s.q_move[k] = 0;
+    for (int j = 1; j < models_; ++j) s.q_move[k] += core_.mu[j] * q_jerk_[j][k];
   }
-  s.mu_move = core_.mu[1];
+  s.mu_move = 1.0 - core_.mu[0];
   s.max_age_ns = MsToNs(config_.max_age_ms);
   s.fresh_age_ns = MsToNs(config_.fresh_age_ms);
   s.horizon_ns = MsToNs(std::max(config_.horizon_ms, 0.0));

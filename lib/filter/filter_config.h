@@ -8,7 +8,7 @@ namespace sg {
 
 enum class FilterModel {
   kSeed,  // the seed's nine 1-D constant-velocity Kalman filters (baseline)
-  kEskf,  // error-state filter on position + unit quaternion, IMM of a quiet and a moving model
+  kEskf,  // error-state filter on position + unit quaternion, IMM of a quiet and two moving models
 };
 
 struct FilterConfig {
@@ -35,11 +35,14 @@ struct FilterConfig {
   // 1 sigma uncertainty of a re-timed measurement's time (only while re-timing, i.e. dejitter
   // with a frame period: the grid is the earliest arrival, not the exposure, and a delayed
   // frame may sit a little off it): the pose is uncertain along the motion by velocity x this
-  // (ESKF). Poses whose time is exact (no re-timing) are not widened. Without it a
-  // millisecond of timing error at 100 mm/s is five sigma of the pose noise and valid poses are
-  // rejected as outliers. 3 ms: on the demo's recorded poses, 14 instead of 99 of 1190 rejected
-  // and the velocity error 34 instead of 75 mm/s RMS (5 ms: 14, 28 mm/s).
-  double timing_noise_ms = 3;
+  // (ESKF). Poses whose time is exact (no re-timing) are not widened. The demo's re-timed stamps
+  // lie within +-1.4 ms of the exposure (p1..p99), so 1 ms is a conservative sigma. 3 ms (the
+  // earlier setting, chosen when an older filter rejected valid poses at 1 ms) made the
+  // along-motion measurement 50 times noisier than the pose at 165 mm/s, and with the smooth
+  // moving model the robot led the hand by 8 ms (demo 0.9 mm RMS). bench/loop/loop_replay on six
+  // demo runs, following error RMS / max: 0.36 / 1.30 mm (two models, 3 ms), 0.82 / 1.66
+  // (smooth 100, 3 ms), 0.24 / 0.56 (smooth 300, 1 ms); no pose rejected in any of them.
+  double timing_noise_ms = 1;
 
   // --- Measurement noise used when a pose carries no usable covariance (1 sigma) ---
   double position_noise_mm = 0.03;
@@ -58,8 +61,18 @@ struct FilterConfig {
   double move_jerk_noise = 1000;          // mm/s^3/sqrt(Hz)
   double quiet_angular_noise = 0.05;      // deg/s^2/sqrt(Hz)
   double move_angular_jerk_noise = 1000;  // deg/s^3/sqrt(Hz)
-  double mode_sojourn_ms = 20000;         // mean time in one model before a switch (IMM prior)
-  int fixed_model = -1;                   // -1: IMM; 0 / 1: only the quiet / moving model
+  // A third model: constant acceleration driven by weaker jerk, a hand in steady motion. The
+  // moving model must follow a move's start and stop; that jerk noise makes its velocity and
+  // acceleration noisy, and rsisink's prediction ~80 ms ahead of the newest pose multiplies it
+  // into target jumps that spend the motion generator's jerk budget. With two moving models
+  // the quiet model also weighs less in motion. bench/loop (exact stamps), following error RMS,
+  // figure-eight 50 / 150 / 250 mm/s, hand 50 / 150: two models 0.47 / 1.50 / 2.13 / 0.70 /
+  // 2.77 mm, smooth 100: 0.36 / 0.40 / 1.60 / 0.30 / 2.46, smooth 300: 0.48 / 0.49 / 1.44 /
+  // 0.36 / 2.46; the demo's replays (re-timed stamps, above) prefer 300 to 100. 0: off.
+  double smooth_jerk_noise = 300;          // mm/s^3/sqrt(Hz)
+  double smooth_angular_jerk_noise = 100;  // deg/s^3/sqrt(Hz)
+  double mode_sojourn_ms = 20000;          // mean time in one model before a switch (IMM prior)
+  int fixed_model = -1;  // -1: IMM; 0 / 1 / 2: only the quiet / moving / smooth moving model
 
   // --- Outlier rejection (ESKF) ---
   double gate = 30;                 // chi-square threshold of the 6-DoF innovation (0: off)

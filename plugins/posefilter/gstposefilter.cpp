@@ -8,7 +8,8 @@
  * with the prediction for that running time.
  *
  * model=eskf (default): error-state Kalman filter on position and quaternion, an IMM of a quiet
- * (constant-velocity) and a moving (constant-acceleration) model; measurements are fused at their
+ * (constant-velocity) and two moving (constant-acceleration) models, one for starts and stops,
+ * one for steady motion (smooth-jerk-noise); measurements are fused at their
  * time on the cameras' frame grid (dejitter, from the caps' framerate; else at the buffer PTS),
  * outliers are gated, the prediction is damped beyond fresh-age and
  * capped at the horizon, and answers older than max-age are stale (rsisink halts the robot).
@@ -107,6 +108,13 @@ static const DoubleProp kDoubleProps[] = {
     {"move-angular-jerk-noise",
      "eskf: white angular jerk of the moving model, spectral density (deg/s^3/sqrt(Hz))", 0, 1e9,
      &sg::FilterConfig::move_angular_jerk_noise},
+    {"smooth-jerk-noise",
+     "eskf: white jerk of the smooth moving model, a third model for steady motion, spectral "
+     "density, 0 = off (mm/s^3/sqrt(Hz))",
+     0, 1e9, &sg::FilterConfig::smooth_jerk_noise},
+    {"smooth-angular-jerk-noise",
+     "eskf: white angular jerk of the smooth moving model, 0 = off (deg/s^3/sqrt(Hz))", 0, 1e9,
+     &sg::FilterConfig::smooth_angular_jerk_noise},
     {"mode-sojourn", "eskf: mean time in one model before a switch, IMM prior (ms)", 1, 1e6,
      &sg::FilterConfig::mode_sojourn_ms},
     {"gate", "eskf: chi-square gate of the 6-DoF innovation, 0 = off (dimensionless)", 0, 1e6,

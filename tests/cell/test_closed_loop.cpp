@@ -219,13 +219,12 @@ GST_START_TEST(test_closed_loop_and_occlusion) {
   // acceleration, so after removing the lag the robot stays within a few cm of the hand path.
   ck_assert_msg(r.follow_err_mm.n > 500, "following evaluated on %zu cycles", r.follow_err_mm.n);
   ck_assert_msg(r.follow_err_mm.rms < 3.5, "following RMS %.2f mm", r.follow_err_mm.rms);
-  // What the welder sees, at zero lag: 1.28 / 4.16 and 1.65 / 4.32 mm (RMS / max) in two calm
-  // runs (the demo, at full resolution: 0.3-0.7 mm RMS); bounds 2-3x. On the rig's default
-  // trajectory it was 0.80-2.82 / 2.45-10.0 mm: the robot rode the box floor. The lead time
-  // leaves no lag to speak of (0 and -4 ms fitted).
-  ck_assert_msg(r.follow_zero_mm.rms < 3.5, "zero-lag following RMS %.2f mm", r.follow_zero_mm.rms);
-  ck_assert_msg(r.follow_zero_mm.max < 13.0, "zero-lag following max %.2f mm",
-                r.follow_zero_mm.max);
+  // What the welder sees, at zero lag: 0.26-0.53 / 0.68-1.02 mm (RMS / max) in four calm runs;
+  // bounds 2-3x. Without posefilter's smooth moving model it was 1.28-1.65 / 4.16-4.32 mm, and on
+  // the rig's default trajectory 0.80-2.82 / 2.45-10.0 mm (the robot rode the box floor). The
+  // lead time leaves no lag to speak of (0 and -4 ms fitted).
+  ck_assert_msg(r.follow_zero_mm.rms < 1.1, "zero-lag following RMS %.2f mm", r.follow_zero_mm.rms);
+  ck_assert_msg(r.follow_zero_mm.max < 3.0, "zero-lag following max %.2f mm", r.follow_zero_mm.max);
   ck_assert_msg(std::fabs(r.lag_ms) < 20, "best-fit lag %.0f ms", r.lag_ms);
   // The occlusion: the robot had halted and was holding before the marker came back ...
   ck_assert_int_eq(r.hidden.size(), 1);

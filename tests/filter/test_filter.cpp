@@ -1,6 +1,6 @@
 // Filter math (lib/filter): convergence, lag, angle wraps, outliers, re-init, staleness, const
 // prediction, late measurements, the seed baseline's documented behaviour, the seqlock, the
-// re-timing of arrival stamps onto the frame grid.
+// re-timing of arrival stamps onto the frame grid, the smooth moving model's calmer prediction.
 #include <unistd.h>
 
 #include <algorithm>
@@ -111,6 +111,56 @@ GST_START_TEST(test_constant_velocity_no_lag) {
   SG_ASSERT_NEAR(s.velocity_mm_s.x, v.x(), 2.0);
   SG_ASSERT_NEAR(s.velocity_mm_s.y, v.y(), 2.0);
   SG_ASSERT_NEAR(s.angular_velocity_deg_s.y, sg::RadToDeg(w.y()), 0.5);
+}
+GST_END_TEST;
+
+// rsisink asks for the pose ~52 ms past its query, 70-90 ms past the newest pose. The smooth
+// moving model keeps that prediction calm in steady motion: what the motion generator tracks
+// jumps less at each new pose and lies closer to the truth than with two models.
+struct PredictionFigures {
+  double rms = 0, jump = 0;  // mm: error against the truth; RMS second difference per 4 ms
+};
+static PredictionFigures PredictAhead(const sg::FilterConfig &cfg) {
+  sg::PoseFilter f(cfg);
+  Noise noise;                      // 0.03 mm, 0.03 deg
+  const double w = 2 * M_PI / 5.0;  // a figure-eight of 5 s, ~200 mm/s at its centre
+  auto truth = [&](uint64_t t) {
+    const double s = t * 1e-9;
+    return Eigen::Vector3d(kP0 + Eigen::Vector3d(150 * std::sin(w * s), 80 * std::sin(2 * w * s),
+                                                 30 * std::sin(w * s + 1)));
+  };
+  PredictionFigures r;
+  double e2 = 0, j2 = 0;
+  int n = 0, nj = 0;
+  Eigen::Vector3d prev[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  uint64_t next = 0;
+  for (uint64_t now = 0; now < 30000 * kMs; now += 4 * kMs) {
+    while (next + 30 * kMs <= now) {  // each pose arrives 30 ms after its exposure
+      f.Update(noise(next, truth(next), kQ0), next + 30 * kMs);
+      next += kFrame;
+    }
+    const uint64_t at = now + 52 * kMs;
+    const sg::PoseState s = f.Query(at);
+    if (now < 2000 * kMs || !s.usable()) continue;
+    e2 += (P(s) - truth(at)).squaredNorm();
+    ++n;
+    if (n > 2) j2 += (P(s) - 2 * prev[1] + prev[0]).squaredNorm(), ++nj;
+    prev[0] = prev[1];
+    prev[1] = P(s);
+  }
+  r.rms = std::sqrt(e2 / std::max(n, 1));
+  r.jump = std::sqrt(j2 / std::max(nj, 1));
+  return r;
+}
+
+GST_START_TEST(test_smooth_model_steadies_the_prediction) {
+  sg::FilterConfig two;
+  two.smooth_jerk_noise = 0;
+  const PredictionFigures a = PredictAhead(two), b = PredictAhead(sg::FilterConfig{});
+  std::printf("prediction 52 ms ahead: two models RMS %.3f mm, jump %.3f mm; three %.3f, %.3f\n",
+              a.rms, a.jump, b.rms, b.jump);
+  ck_assert_msg(b.rms < 0.75 * a.rms, "RMS %.3f vs %.3f mm", b.rms, a.rms);
+  ck_assert_msg(b.jump < 0.6 * a.jump, "jump %.3f vs %.3f mm", b.jump, a.jump);
 }
 GST_END_TEST;
 
@@ -603,6 +653,7 @@ static Suite *filter_suite(void) {
   tcase_add_test(tc, test_frame_clock_envelope);
   tcase_add_test(tc, test_dejitter_velocity);
   tcase_add_test(tc, test_pose_log_keeps_the_covariance);
+  tcase_add_test(tc, test_smooth_model_steadies_the_prediction);
   return s;
 }
 

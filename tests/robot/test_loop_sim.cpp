@@ -19,12 +19,12 @@
 namespace {
 
 constexpr int64_t kMs = 1000000;
-// Measured (deterministic, the mean of three noise seeds, 10 s of following): RMS 1.760, max
-// 5.353 mm; the old settings 6.149 mm RMS (x3.49). Deterministic, so the bounds sit close above:
-// 1.25x the figures, and the ratio 2.5. What they catch: jerk noise 10000 (6.68 mm RMS),
-// fresh-age 100 (6.00 mm). Before, the run engaged 12.8 s into its 14 s, so that
-// 0.6 s of the engage's end were all it measured.
-constexpr double kRmsBoundMm = 2.2, kMaxBoundMm = 6.7, kOldRatio = 2.5;
+// Measured (deterministic, the mean of three noise seeds, 10 s of following): RMS 0.764, max
+// 3.956 mm; the old settings 4.590 mm RMS (x6.01). Deterministic, so the bounds sit close above:
+// 1.25x the figures, and the ratio 2.5. What they catch: the filter without its smooth moving
+// model (1.760 / 5.353 mm), jerk noise 10000, fresh-age 100. Before, the run engaged 12.8 s into
+// its 14 s, so that 0.6 s of the engage's end were all it measured.
+constexpr double kRmsBoundMm = 0.95, kMaxBoundMm = 4.95, kOldRatio = 2.5;
 
 struct Figures {
   double rms = 0, max = 0;
