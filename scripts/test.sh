@@ -36,5 +36,8 @@ done
     "SG_TEST_ALLOW_MISSING" >&2
   exit 1
 }
+# The real photographs the detection tests check against OpenCV's standard detector.
+SG_PHOTO_DIR=$(bash "$root/scripts/fetch-photos.sh")
+export SG_PHOTO_DIR
 # Two processes: CI has two cores; each test bounds its own time.
 exec meson test -C "$build" --verbose --num-processes 2 --print-errorlogs "$@"

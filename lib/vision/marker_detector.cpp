@@ -124,7 +124,10 @@ MarkerDetector::MarkerDetector(const DetectorConfig& config)
 
 MarkerDetector::~MarkerDetector() = default;
 
-void MarkerDetector::ResetTracking() { have_last_ = false; }
+void MarkerDetector::ResetTracking() {
+  have_last_ = false;
+  fallback_wait_ = 0;
+}
 
 cv::Rect MarkerDetector::NextRoi(cv::Size image) const {
   if (!config_.tracking || !have_last_) return {};
@@ -138,8 +141,13 @@ cv::Rect MarkerDetector::NextRoi(cv::Size image) const {
   return r & cv::Rect(cv::Point(0, 0), image);
 }
 
+bool MarkerDetector::FastIsStandard() const {
+  return !config_.aruco3 && config_.threshold_window == 0;
+}
+
 std::vector<MarkerDetector::Raw> MarkerDetector::Search(const cv::Mat& gray, cv::Rect rect,
-                                                        double min_side_px, DetectionStats* st) {
+                                                        double min_side_px, DetectionStats* st,
+                                                        bool standard) {
   const auto t0 = Clock::now();
   const cv::Mat sub = gray(rect);
   // A fresh parameter object per call: OpenCV 4.6 writes into it during detection.
@@ -149,15 +157,17 @@ std::vector<MarkerDetector::Raw> MarkerDetector::Search(const cv::Mat& gray, cv:
   // come out the same for every method), so these two comparison modes run without it.
   const bool classic_refiner = config_.refinement == CornerRefinement::kContour ||
                                config_.refinement == CornerRefinement::kAprilTag;
-  p->useAruco3Detection = config_.aruco3 && !classic_refiner;
-  if (config_.threshold_window > 0) {
-    p->adaptiveThreshWinSizeMin = p->adaptiveThreshWinSizeMax = config_.threshold_window;
-    p->adaptiveThreshWinSizeStep = 10;
+  p->useAruco3Detection = config_.aruco3 && !classic_refiner && !standard;
+  if (!standard) {  // the standard search keeps OpenCV's sweep and size floor
+    if (config_.threshold_window > 0) {
+      p->adaptiveThreshWinSizeMin = p->adaptiveThreshWinSizeMax = config_.threshold_window;
+      p->adaptiveThreshWinSizeStep = 10;
+    }
+    p->minMarkerPerimeterRate = std::clamp(4 * min_side_px / maxdim, 1e-3, 4.0);
+    // Below 0.01 OpenCV 4.6 skips the corner refinement of the ArUco3 path.
+    p->minMarkerLengthRatioOriginalImg =
+        static_cast<float>(std::clamp(min_side_px / maxdim, 0.01, 1.0));
   }
-  p->minMarkerPerimeterRate = std::clamp(4 * min_side_px / maxdim, 1e-3, 4.0);
-  // Below 0.01 OpenCV 4.6 skips the corner refinement of the ArUco3 path.
-  p->minMarkerLengthRatioOriginalImg =
-      static_cast<float>(std::clamp(min_side_px / maxdim, 0.01, 1.0));
   p->cornerRefinementMethod = OpenCvMethod(config_.refinement);
   std::vector<std::vector<cv::Point2f>> corners;
   std::vector<int> ids;
@@ -187,7 +197,7 @@ std::vector<MarkerDetector::Raw> MarkerDetector::Search(const cv::Mat& gray, cv:
 }
 
 std::vector<MarkerObservation> MarkerDetector::Accept(const cv::Mat& gray, std::vector<Raw> raw,
-                                                      DetectionStats* st) {
+                                                      double min_side_px, DetectionStats* st) {
   std::map<int, int> count;
   for (const auto& r : raw) ++count[r.id];
   std::vector<MarkerObservation> out;
@@ -197,7 +207,7 @@ std::vector<MarkerObservation> MarkerDetector::Accept(const cv::Mat& gray, std::
       ++st->rejected_ids;
       continue;
     }
-    if (MinSide(r.corners) < config_.min_marker_px) {
+    if (MinSide(r.corners) < min_side_px) {
       ++st->rejected_small;
       continue;
     }
@@ -239,15 +249,38 @@ std::vector<MarkerObservation> MarkerDetector::Detect(const cv::Mat& gray, Detec
     const cv::Rect roi = NextRoi(gray.size());
     if (roi.area() > 0) {
       auto raw = Search(gray, roi, std::max(config_.min_marker_px, 0.5 * last_min_side_), st);
-      out = Accept(gray, std::move(raw), st);
+      out = Accept(gray, std::move(raw), config_.min_marker_px, st);
       found = !out.empty();
       st->tracked = found;
       st->fell_back = !found;
     }
   }
+  const cv::Rect full(0, 0, gray.cols, gray.rows);
   if (!found) {
-    auto raw = Search(gray, cv::Rect(0, 0, gray.cols, gray.rows), config_.min_marker_px, st);
-    out = Accept(gray, std::move(raw), st);
+    auto raw = Search(gray, full, config_.min_marker_px, st);
+    out = Accept(gray, std::move(raw), config_.min_marker_px, st);
+  }
+  // A full-frame search (nothing tracked) is done by both searches (see the header), unless
+  // the fast one found every accepted id.
+  if (fallback_wait_ > 0) --fallback_wait_;
+  const bool all_ids = !config_.ids.empty() && out.size() >= config_.ids.size();
+  if (!found && config_.fallback && !FastIsStandard() && !all_ids && fallback_wait_ == 0) {
+    st->standard_search = true;
+    DetectionStats fb;  // its rejections repeat the fast search's: not counted again
+    std::vector<MarkerObservation> more = Accept(
+        gray, Search(gray, full, config_.min_marker_px, &fb, true), config_.min_marker_px, &fb);
+    st->detect_ms += fb.detect_ms;
+    st->refine_ms += fb.refine_ms;
+    for (MarkerObservation& m : more) {
+      const bool known = std::any_of(out.begin(), out.end(),
+                                     [&](const MarkerObservation& o) { return o.id == m.id; });
+      if (known) continue;
+      out.push_back(m);
+      ++st->fallback_found;
+    }
+    if (st->fallback_found == 0) fallback_wait_ = kFallbackIdleFrames;
+    std::sort(out.begin(), out.end(),
+              [](const MarkerObservation& a, const MarkerObservation& b) { return a.id < b.id; });
   }
   if (out.empty()) {
     have_last_ = false;

@@ -1,6 +1,16 @@
 // ArUco marker detection for one camera: OpenCV 4.6 aruco with the ArUco3 fast path, one
 // adaptive-threshold window, an accepted-ids filter, a region of interest around the last
 // detection (tracking) and unbiased sub-pixel corners (edge-line fit, vision/edge_corners.h).
+// Fall-back: a search of the full frame (nothing tracked: at start, after a loss, a single
+// photo) is done twice, by the fast search and by OpenCV's standard one (no ArUco3, its
+// threshold-window sweep 3..23, the same size floor), and what the standard one adds is kept;
+// not when the fast one found every accepted id. On real photos ArUco3 misses what the standard
+// search finds (the OpenCV tutorial's 640x480 photo, markers of 23 px and more, min-marker-size
+// 16: 1 of 6 markers without, 6 with). A frame in the tracking region is not searched again:
+// a marker the fast search drops there is mostly one turning edge-on, whose corners the
+// standard search finds poorly (0.35 px off at 43 px). After a fall-back that added nothing,
+// the next one waits kFallbackIdleFrames frames, so that frames without a marker cost the full
+// standard search only now and then.
 #pragma once
 
 #include <array>
@@ -34,6 +44,7 @@ struct DetectorConfig {
   bool aruco3 = true;              // ArUco3 fast path (useAruco3Detection)
   int threshold_window = 13;       // the one adaptive-threshold window (px, odd); 0 = 3..23 sweep
   double min_marker_px = 40;       // smallest marker side accepted (px); sets the ArUco3 scale too
+  bool fallback = true;            // the standard search where the fast one finds fewer markers
   bool tracking = true;            // search around the last detection first
   double roi_margin_px = 64;       // ROI = last markers' box + half a marker side + this margin
   std::optional<CameraView> lens;  // for the edge-line fit in undistorted coordinates
@@ -46,6 +57,8 @@ struct DetectionStats {
   int rejected_small = 0;               // smaller than min_marker_px
   int rejected_edges = 0;               // edge-line fit failed (not a clean square)
   int rejected_duplicate = 0;           // same id seen twice in one image: all copies dropped
+  bool standard_search = false;         // the fall-back (OpenCV's standard search) ran
+  int fallback_found = 0;               // markers that only the fall-back found
   double detect_ms = 0, refine_ms = 0;  // wall time: OpenCV's detection; the corner refinement
 };
 
@@ -62,6 +75,8 @@ class MarkerDetector {
   // Forget the last detection (the next frame is searched in full).
   void ResetTracking();
   const DetectorConfig& config() const { return config_; }
+  // Frames a fall-back that added nothing waits before the next (10: 200 ms at 50 fps).
+  static constexpr int kFallbackIdleFrames = 10;
   // The region searched first in the next frame (empty when not tracking).
   cv::Rect NextRoi(cv::Size image) const;
 
@@ -70,10 +85,14 @@ class MarkerDetector {
     int id;
     std::array<cv::Point2d, 4> corners;
   };
+  // standard: OpenCV's standard search (no ArUco3, the threshold sweep, OpenCV's size floor).
   std::vector<Raw> Search(const cv::Mat& gray, cv::Rect rect, double min_side_px,
-                          DetectionStats* st);
+                          DetectionStats* st, bool standard = false);
+  // min_side_px: the size floor (0: none beyond OpenCV's own).
   std::vector<MarkerObservation> Accept(const cv::Mat& gray, std::vector<Raw> raw,
-                                        DetectionStats* st);
+                                        double min_side_px, DetectionStats* st);
+  // Whether the full-frame search (fast path) is already OpenCV's standard one.
+  bool FastIsStandard() const;
 
   DetectorConfig config_;
   struct Impl;
@@ -83,6 +102,7 @@ class MarkerDetector {
   cv::Rect2d last_box_;
   cv::Point2d last_shift_{0, 0};
   double last_min_side_ = 0, last_max_side_ = 0;
+  int fallback_wait_ = 0;  // frames until the next fall-back may run
 };
 
 }  // namespace sg

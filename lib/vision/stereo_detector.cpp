@@ -144,6 +144,8 @@ void DetectionWindow::AddView(int view, const ViewResult& r) {
   rejected_ += ds.rejected_ids + ds.rejected_small + ds.rejected_edges + ds.rejected_duplicate;
   views_[view]++;
   tracked_[view] += ds.tracked ? 1 : 0;
+  fallbacks_ += ds.standard_search ? 1 : 0;
+  fallback_found_ += uint64_t(ds.fallback_found);
 }
 
 void DetectionWindow::AddPair(double pair_ms) {
@@ -163,6 +165,8 @@ DetectionWindow::Summary DetectionWindow::Summarize() const {
   s.pair_ms_max = max_pair_ms_;
   s.pair_cpu_ms = mean(sum_cpu_ms_, pairs_);
   s.rejected = rejected_;
+  s.fallbacks = fallbacks_;
+  s.fallback_found = fallback_found_;
   return s;
 }
 

@@ -47,9 +47,11 @@ class DetectionWindow {
   struct Summary {
     double view_ms[2] = {0, 0};  // mean wall time to detect one view (left, right)
     double pair_ms = 0, pair_ms_max = 0;
-    double pair_cpu_ms = 0;      // mean CPU time of both workers per pair
-    uint64_t rejected = 0;       // ids, size, edge fit, duplicates
-    double tracked[2] = {0, 0};  // 0..1 per view
+    double pair_cpu_ms = 0;       // mean CPU time of both workers per pair
+    uint64_t rejected = 0;        // ids, size, edge fit, duplicates
+    double tracked[2] = {0, 0};   // 0..1 per view
+    uint64_t fallbacks = 0;       // views searched again by the standard search (both views)
+    uint64_t fallback_found = 0;  // markers only that search found
   };
   // One view that was searched (absent views are not added).
   void AddView(int view, const ViewResult& result);
@@ -60,6 +62,7 @@ class DetectionWindow {
  private:
   double sum_ms_[2] = {0, 0}, sum_cpu_ms_ = 0, sum_pair_ms_ = 0, max_pair_ms_ = 0;
   uint64_t rejected_ = 0, views_[2] = {0, 0}, tracked_[2] = {0, 0}, pairs_ = 0;
+  uint64_t fallbacks_ = 0, fallback_found_ = 0;
 };
 
 class StereoDetector {

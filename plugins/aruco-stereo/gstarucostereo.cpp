@@ -21,7 +21,9 @@
  * view, ms), pair-ms, pair-ms-max (mean and largest wall time per pair, ms), pair-cpu-ms (mean CPU
  * time of both workers per pair, ms), rejected (candidates rejected: ids, size, edge fit,
  * duplicates), left-tracked, right-tracked (fraction of frames searched in the tracking region
- * only, 0..1). Also running-time (ns) and final (TRUE for the EOS message).
+ * only, 0..1), fallbacks (views searched again by OpenCV's standard search because the fast one
+ * found fewer markers than the frame before, see `fallback`), fallback-markers (markers only that
+ * search found). Also running-time (ns) and final (TRUE for the EOS message).
  *
  * Engine: lib/vision/stereo_detector.h and lib/vision/stereo_pairing.h; tests:
  * tests/elements/test_arucostereo.cpp.
@@ -108,6 +110,7 @@ enum {
   PROP_MIN_MARKER_SIZE,
   PROP_THRESHOLD_WINDOW,
   PROP_ARUCO3,
+  PROP_FALLBACK,
   PROP_PROCESSING_LATENCY,
   PROP_STATS_INTERVAL,
   PROP_PAIRS,
@@ -204,7 +207,9 @@ static void PostStats(GstArucoStereo *self, GstClockTime now, bool final_) {
       "left-ms", G_TYPE_DOUBLE, w.view_ms[0], "right-ms", G_TYPE_DOUBLE, w.view_ms[1], "pair-ms",
       G_TYPE_DOUBLE, w.pair_ms, "pair-ms-max", G_TYPE_DOUBLE, w.pair_ms_max, "pair-cpu-ms",
       G_TYPE_DOUBLE, w.pair_cpu_ms, "rejected", G_TYPE_UINT64, guint64(w.rejected), "left-tracked",
-      G_TYPE_DOUBLE, w.tracked[0], "right-tracked", G_TYPE_DOUBLE, w.tracked[1], nullptr);
+      G_TYPE_DOUBLE, w.tracked[0], "right-tracked", G_TYPE_DOUBLE, w.tracked[1], "fallbacks",
+      G_TYPE_UINT64, guint64(w.fallbacks), "fallback-markers", G_TYPE_UINT64,
+      guint64(w.fallback_found), nullptr);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
   st->stats_since = now;
   st->window.Reset();
@@ -429,6 +434,9 @@ static void gst_aruco_stereo_set_property(GObject *object, guint prop_id, const 
     case PROP_ARUCO3:
       c.aruco3 = g_value_get_boolean(value);
       break;
+    case PROP_FALLBACK:
+      c.fallback = g_value_get_boolean(value);
+      break;
     case PROP_PROCESSING_LATENCY:
       st->processing_latency = g_value_get_uint64(value);
       latency = true;
@@ -482,6 +490,9 @@ static void gst_aruco_stereo_get_property(GObject *object, guint prop_id, GValue
       break;
     case PROP_ARUCO3:
       g_value_set_boolean(value, c.aruco3);
+      break;
+    case PROP_FALLBACK:
+      g_value_set_boolean(value, c.fallback);
       break;
     case PROP_PROCESSING_LATENCY:
       g_value_set_uint64(value, st->processing_latency);
@@ -587,6 +598,15 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
   g_object_class_install_property(
       gobject_class, PROP_ARUCO3,
       g_param_spec_boolean("aruco3", "ArUco3", "Use OpenCV's fast ArUco3 detection", d.aruco3, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_FALLBACK,
+      g_param_spec_boolean(
+          "fallback", "Fall-back",
+          "Where the fast search of the full frame finds fewer markers than the frame before (or "
+          "none), search again with OpenCV's standard detector (no ArUco3, its 3..23 px "
+          "threshold sweep) and add what it finds; after one that adds nothing, the next waits "
+          "10 frames",
+          d.fallback, rw));
   g_object_class_install_property(
       gobject_class, PROP_PROCESSING_LATENCY,
       g_param_spec_uint64("processing-latency", "Processing latency",

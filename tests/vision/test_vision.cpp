@@ -2,8 +2,12 @@
 // OpenCV's refiners for comparison, no false markers on clutter, accepted ids, ROI tracking and
 // its fall-back, multi-marker bodies, the two-worker stereo detector, and the pairing rules.
 #include <cmath>
+#include <cstdlib>
+#include <opencv2/aruco.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <stdexcept>
+#include <string>
 
 #include "geometry/camera_model.h"
 #include "sgtest.h"
@@ -250,6 +254,82 @@ GST_START_TEST(test_multi_marker_body) {
 }
 GST_END_TEST;
 
+// Real photographs (OpenCV's tutorial photos from Debian's opencv-doc, fetched by
+// scripts/fetch-photos.sh, which scripts/test.sh runs): every id OpenCV's standard detector
+// finds is found, and no other. min-marker-size 16: the 640x480 photo's markers are 23 px and
+// up. Without the fall-back the ArUco3 path finds 1 of the 6.
+GST_START_TEST(test_real_photos_as_the_standard_detector) {
+  const char *env = std::getenv("SG_PHOTO_DIR");
+  const std::string dir = env && *env ? env : "/var/cache/sensorguide/opencv-doc";
+  const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_6X6_250);
+  int photos = 0, standard_total = 0;
+  for (const char *name :
+       {"singlemarkersoriginal.jpg", "singlemarkersrejected.jpg", "singlemarkersdetection.jpg",
+        "singlemarkerssource.png", "charucoboard.jpg"}) {
+    const cv::Mat gray = cv::imread(dir + "/" + name, cv::IMREAD_GRAYSCALE);
+    ck_assert_msg(!gray.empty(), "%s/%s is missing: run scripts/fetch-photos.sh", dir.c_str(),
+                  name);
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(gray, dict, corners, ids);
+    const std::set<int> standard(ids.begin(), ids.end());
+    sg::DetectorConfig cfg;
+    cfg.dictionary = "DICT_6X6_250";
+    cfg.min_marker_px = 16;
+    sg::DetectionStats st;
+    std::set<int> ours;
+    for (const auto &m : sg::MarkerDetector(cfg).Detect(gray, &st)) ours.insert(m.id);
+    for (int id : standard) ck_assert_msg(ours.count(id), "%s: id %d missed", name, id);
+    for (int id : ours) ck_assert_msg(standard.count(id), "%s: id %d is not there", name, id);
+    if (std::string(name) == "singlemarkersoriginal.jpg") {
+      ck_assert_uint_eq(standard.size(), 6);
+      ck_assert(st.standard_search);
+      cfg.fallback = false;
+      const size_t fast = sg::MarkerDetector(cfg).Detect(gray).size();
+      ck_assert_msg(fast < standard.size(),
+                    "the fast path alone found %zu: the photo no longer "
+                    "shows what the fall-back is for",
+                    fast);
+      ck_assert_int_eq(st.fallback_found, int(standard.size() - fast));
+    }
+    standard_total += int(standard.size());
+    ++photos;
+  }
+  ck_assert_int_eq(photos, 5);
+  ck_assert_int_ge(standard_total, 30);  // 6 + 6 + 1 + 6 + 17 on OpenCV 4.6
+}
+GST_END_TEST;
+
+// A frame without a marker: the standard search runs once, then waits kFallbackIdleFrames
+// frames; a marker searched in the tracking region is never searched again.
+GST_START_TEST(test_fallback_rate) {
+  Cell cell;
+  const sg::Body body = sg::SingleMarkerBody(0, 50.0);
+  sg::CameraRenderer ren(cell.calib, sg::CameraSide::kLeft, body);
+  const cv::Mat empty(1200, 1920, CV_8UC1, cv::Scalar(128));
+  sg::MarkerDetector det(sg::DetectorConfig{});
+  sg::DetectionStats st;
+  int runs = 0;
+  const int frames = 3 * sg::MarkerDetector::kFallbackIdleFrames;
+  for (int i = 0; i < frames; ++i) {
+    det.Detect(empty, &st);
+    runs += st.standard_search ? 1 : 0;
+  }
+  ck_assert_int_eq(runs, 3);
+  // Tracked: the region finds the marker, no standard search.
+  const auto poses = Poses(cell.calib, body, 400);  // 20 ms apart
+  int tracked = 0;
+  for (int i = 0; i < 4; ++i) {
+    ck_assert_uint_eq(det.Detect(ren.Render(poses[i], i), &st).size(), 1);
+    if (st.tracked) {
+      ++tracked;
+      ck_assert(!st.standard_search);
+    }
+  }
+  ck_assert_int_ge(tracked, 3);
+}
+GST_END_TEST;
+
 GST_START_TEST(test_stereo_detector) {
   Cell cell;
   const sg::Body body = sg::SingleMarkerBody(0, 50.0);
@@ -387,6 +467,8 @@ static Suite *vision_suite(void) {
   tcase_add_test(tc, test_accepted_ids);
   tcase_add_test(tc, test_tracking_roi_and_loss);
   tcase_add_test(tc, test_multi_marker_body);
+  tcase_add_test(tc, test_real_photos_as_the_standard_detector);
+  tcase_add_test(tc, test_fallback_rate);
   tcase_add_test(tc, test_stereo_detector);
   tcase_add_test(tc, test_pairing_rules);
   tcase_add_test(tc, test_detection_window);
