@@ -95,9 +95,16 @@ def main():
     ax.set_title("Following error: robot actual pose vs the hand (base frame)")
     ax.set_xlabel("time since engage (s)")
     ax.set_ylabel("error (mm)")
-    # Room above the curves for the legend.
-    top = max(err + (column(lagged, "err_mm") if lagged else []) + [1.0])
+    # Scaled to the counted cycles (what the figures measure), room above for the legend: the
+    # error while the marker is hidden (the robot holds, the hand goes on) or at engage is tens
+    # of mm and would flatten the rest; it goes off the scale, and the plot says so.
+    counted = [e for e, c in zip(err, column(follow, "counted")) if c > 0.5]
+    top = max(counted + [0.5]) if counted else max(err + [1.0])
     ax.set_ylim(0, 1.35 * top)
+    off = max(err + [0.0])
+    if off > 1.35 * top:
+        ax.set_xlabel(f"time since engage (s); the uncounted spans (hidden marker, engage) go off "
+                      f"the scale, up to {off:.0f} mm")
     if t:
         ax.set_xlim(t[0], t[-1])
     ax.grid(alpha=0.3)
