@@ -44,7 +44,7 @@ struct DetectorConfig {
   bool aruco3 = true;              // ArUco3 fast path (useAruco3Detection)
   int threshold_window = 13;       // the one adaptive-threshold window (px, odd); 0 = 3..23 sweep
   double min_marker_px = 40;       // smallest marker side accepted (px); sets the ArUco3 scale too
-  bool fallback = true;            // the standard search where the fast one finds fewer markers
+  bool fallback = true;            // full-frame searches also by OpenCV's standard search
   bool tracking = true;            // search around the last detection first
   double roi_margin_px = 64;       // ROI = last markers' box + half a marker side + this margin
   std::optional<CameraView> lens;  // for the edge-line fit in undistorted coordinates
