@@ -3,9 +3,9 @@
 // nine 1-D filters (tuned by grid search on another trajectory) by a wide ratio. A short,
 // deterministic form of bench/filter (which reports the long figures): no outliers, no loss.
 //
-// Not yet enough for the jerk-noise mutant of issue 15 (moving model's jerk noise 10000 -> 300):
-// on these clean measurements the mutant still passes (bench/mutants, filter-jerk-noise); the
-// bench's outliers and losses, where the issue measured it, are what this run lacks.
+// Not enough for the moving model's jerk noise (issue 15's mutant, 10000 -> 300): on these clean
+// measurements the mutant still passed. That mutant is retired: with the smooth moving model the
+// setting barely matters (docs/architecture.md, the mutation check).
 #include <random>
 
 #include "core/kuka_rotation.h"
