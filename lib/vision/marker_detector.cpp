@@ -117,8 +117,8 @@ MarkerDetector::MarkerDetector(const DetectorConfig& config)
       (config.threshold_window < 3 || config.threshold_window % 2 == 0))
     throw std::invalid_argument("threshold window must be odd and >= 3 px (or 0), got " +
                                 std::to_string(config.threshold_window));
-  if (!(config.min_marker_px >= 8))
-    throw std::invalid_argument("minimum marker size must be >= 8 px");
+  if (!(config.min_marker_px == 0 || config.min_marker_px >= 8))
+    throw std::invalid_argument("minimum marker size must be >= 8 px (or 0: automatic)");
   if (!(config.roi_margin_px >= 0)) throw std::invalid_argument("ROI margin must be >= 0 px");
 }
 
@@ -139,6 +139,11 @@ cv::Rect MarkerDetector::NextRoi(cv::Size image) const {
       cv::Point(static_cast<int>(std::floor(c.x - hw)), static_cast<int>(std::floor(c.y - hh))),
       cv::Point(static_cast<int>(std::ceil(c.x + hw)), static_cast<int>(std::ceil(c.y + hh))));
   return r & cv::Rect(cv::Point(0, 0), image);
+}
+
+double MarkerDetector::MinMarkerPx(cv::Size image) const {
+  if (config_.min_marker_px > 0) return config_.min_marker_px;
+  return std::max(8.0, kAutoMinMarkerFraction * std::max(image.width, image.height));
 }
 
 bool MarkerDetector::FastIsStandard() const {
@@ -242,14 +247,15 @@ std::vector<MarkerObservation> MarkerDetector::Detect(const cv::Mat& gray, Detec
     throw std::invalid_argument("marker detection needs a non-empty 8-bit grey image");
   DetectionStats local;
   DetectionStats* st = stats ? stats : &local;
+  const double floor = MinMarkerPx(gray.size());
   *st = DetectionStats{};
   std::vector<MarkerObservation> out;
   bool found = false;
   if (config_.tracking && have_last_) {
     const cv::Rect roi = NextRoi(gray.size());
     if (roi.area() > 0) {
-      auto raw = Search(gray, roi, std::max(config_.min_marker_px, 0.5 * last_min_side_), st);
-      out = Accept(gray, std::move(raw), config_.min_marker_px, st);
+      auto raw = Search(gray, roi, std::max(floor, 0.5 * last_min_side_), st);
+      out = Accept(gray, std::move(raw), floor, st);
       found = !out.empty();
       st->tracked = found;
       st->fell_back = !found;
@@ -257,8 +263,8 @@ std::vector<MarkerObservation> MarkerDetector::Detect(const cv::Mat& gray, Detec
   }
   const cv::Rect full(0, 0, gray.cols, gray.rows);
   if (!found) {
-    auto raw = Search(gray, full, config_.min_marker_px, st);
-    out = Accept(gray, std::move(raw), config_.min_marker_px, st);
+    auto raw = Search(gray, full, floor, st);
+    out = Accept(gray, std::move(raw), floor, st);
   }
   // A full-frame search (nothing tracked) is done by both searches (see the header), unless
   // the fast one found every accepted id.
@@ -267,8 +273,7 @@ std::vector<MarkerObservation> MarkerDetector::Detect(const cv::Mat& gray, Detec
   if (!found && config_.fallback && !FastIsStandard() && !all_ids && fallback_wait_ == 0) {
     st->standard_search = true;
     DetectionStats fb;  // its rejections repeat the fast search's: not counted again
-    std::vector<MarkerObservation> more = Accept(
-        gray, Search(gray, full, config_.min_marker_px, &fb, true), config_.min_marker_px, &fb);
+    std::vector<MarkerObservation> more = Accept(gray, Search(gray, full, floor, &fb, true), floor, &fb);
     st->detect_ms += fb.detect_ms;
     st->refine_ms += fb.refine_ms;
     for (MarkerObservation& m : more) {

@@ -5,8 +5,8 @@
 // photo) is done twice, by the fast search and by OpenCV's standard one (no ArUco3, its
 // threshold-window sweep 3..23, the same size floor), and what the standard one adds is kept;
 // not when the fast one found every accepted id. On real photos ArUco3 misses what the standard
-// search finds (the OpenCV tutorial's 640x480 photo, markers of 23 px and more, min-marker-size
-// 16: 1 of 6 markers without, 6 with). A frame in the tracking region is not searched again:
+// search finds (the OpenCV tutorial's 640x480 photo, markers of 23 px and more: 1 of 6 markers
+// without, 6 with). A frame in the tracking region is not searched again:
 // a marker the fast search drops there is mostly one turning edge-on, whose corners the
 // standard search finds poorly (0.35 px off at 43 px). After a fall-back that added nothing,
 // the next one waits kFallbackIdleFrames frames, so that frames without a marker cost the full
@@ -43,7 +43,9 @@ struct DetectorConfig {
   CornerRefinement refinement = CornerRefinement::kEdge;
   bool aruco3 = true;              // ArUco3 fast path (useAruco3Detection)
   int threshold_window = 13;       // the one adaptive-threshold window (px, odd); 0 = 3..23 sweep
-  double min_marker_px = 40;       // smallest marker side accepted (px); sets the ArUco3 scale too
+  // Smallest marker side accepted (px); sets the ArUco3 scale too. 0: kAutoMinMarkerFraction of
+  // the image's larger side (38 px at 1920x1200, 13 px at 640x480), at least 8 px.
+  double min_marker_px = 0;
   bool fallback = true;            // full-frame searches also by OpenCV's standard search
   bool tracking = true;            // search around the last detection first
   double roi_margin_px = 64;       // ROI = last markers' box + half a marker side + this margin
@@ -54,7 +56,7 @@ struct DetectionStats {
   bool tracked = false;                 // this frame was searched in the ROI only
   bool fell_back = false;               // ROI searched, nothing found, full frame searched again
   int rejected_ids = 0;                 // decoded markers outside the accepted ids
-  int rejected_small = 0;               // smaller than min_marker_px
+  int rejected_small = 0;               // smaller than the size floor (min_marker_px)
   int rejected_edges = 0;               // edge-line fit failed (not a clean square)
   int rejected_duplicate = 0;           // same id seen twice in one image: all copies dropped
   bool standard_search = false;         // the fall-back (OpenCV's standard search) ran
@@ -75,6 +77,12 @@ class MarkerDetector {
   // Forget the last detection (the next frame is searched in full).
   void ResetTracking();
   const DetectorConfig& config() const { return config_; }
+  // The automatic size floor (min_marker_px 0), a fraction of the image's larger side: the
+  // cell's 40 px at 1920x1200, and a camera of a third the resolution sees its markers a third
+  // the size.
+  static constexpr double kAutoMinMarkerFraction = 0.02;
+  // The size floor for an image (min_marker_px, or the automatic one).
+  double MinMarkerPx(cv::Size image) const;
   // Frames a fall-back that added nothing waits before the next (10: 200 ms at 50 fps).
   static constexpr int kFallbackIdleFrames = 10;
   // The region searched first in the next frame (empty when not tracking).

@@ -588,8 +588,9 @@ static void gst_aruco_stereo_class_init(GstArucoStereoClass *klass) {
   g_object_class_install_property(
       gobject_class, PROP_MIN_MARKER_SIZE,
       g_param_spec_double("min-marker-size", "Minimum marker size",
-                          "Smallest marker side accepted (px); smaller candidates are ignored", 8,
-                          10000, d.min_marker_px, rw));
+                          "Smallest marker side accepted (px), smaller candidates are ignored; "
+                          "0 = 2 % of the image's larger side (38 px at 1920x1200), at least 8",
+                          0, 10000, d.min_marker_px, rw));
   g_object_class_install_property(
       gobject_class, PROP_THRESHOLD_WINDOW,
       g_param_spec_int("threshold-window", "Threshold window",

@@ -255,9 +255,10 @@ GST_START_TEST(test_multi_marker_body) {
 GST_END_TEST;
 
 // Real photographs (OpenCV's tutorial photos from Debian's opencv-doc, fetched by
-// scripts/fetch-photos.sh, which scripts/test.sh runs): every id OpenCV's standard detector
-// finds is found, and no other. min-marker-size 16: the 640x480 photo's markers are 23 px and
-// up. Without the fall-back the ArUco3 path finds 1 of the 6.
+// scripts/fetch-photos.sh, which scripts/test.sh runs): with the default settings, every id
+// OpenCV's standard detector finds is found, and no other. The 640x480 photo's markers are
+// 23 px and up (the automatic size floor there: 13 px). Without the fall-back the ArUco3 path
+// finds 1 of the 6.
 GST_START_TEST(test_real_photos_as_the_standard_detector) {
   const char *env = std::getenv("SG_PHOTO_DIR");
   const std::string dir = env && *env ? env : "/var/cache/sensorguide/opencv-doc";
@@ -275,7 +276,6 @@ GST_START_TEST(test_real_photos_as_the_standard_detector) {
     const std::set<int> standard(ids.begin(), ids.end());
     sg::DetectorConfig cfg;
     cfg.dictionary = "DICT_6X6_250";
-    cfg.min_marker_px = 16;
     sg::DetectionStats st;
     std::set<int> ours;
     for (const auto &m : sg::MarkerDetector(cfg).Detect(gray, &st)) ours.insert(m.id);
