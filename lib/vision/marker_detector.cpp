@@ -273,7 +273,8 @@ std::vector<MarkerObservation> MarkerDetector::Detect(const cv::Mat& gray, Detec
   if (!found && config_.fallback && !FastIsStandard() && !all_ids && fallback_wait_ == 0) {
     st->standard_search = true;
     DetectionStats fb;  // its rejections repeat the fast search's: not counted again
-    std::vector<MarkerObservation> more = Accept(gray, Search(gray, full, floor, &fb, true), floor, &fb);
+    std::vector<MarkerObservation> more =
+        Accept(gray, Search(gray, full, floor, &fb, true), floor, &fb);
     st->detect_ms += fb.detect_ms;
     st->refine_ms += fb.refine_ms;
     for (MarkerObservation& m : more) {
