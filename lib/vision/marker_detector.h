@@ -41,8 +41,8 @@ struct DetectorConfig {
   std::string dictionary = "DICT_4X4_50";
   std::set<int> ids;  // accepted ids; empty = all
   CornerRefinement refinement = CornerRefinement::kEdge;
-  bool aruco3 = true;              // ArUco3 fast path (useAruco3Detection)
-  int threshold_window = 13;       // the one adaptive-threshold window (px, odd); 0 = 3..23 sweep
+  bool aruco3 = true;         // ArUco3 fast path (useAruco3Detection)
+  int threshold_window = 13;  // the one adaptive-threshold window (px, odd); 0 = 3..23 sweep
   // Smallest marker side accepted (px); sets the ArUco3 scale too. 0: kAutoMinMarkerFraction of
   // the image's larger side (38 px at 1920x1200, 13 px at 640x480), at least 8 px.
   double min_marker_px = 0;
