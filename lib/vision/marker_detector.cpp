@@ -51,6 +51,12 @@ double MaxSide(const std::array<cv::Point2d, 4>& c) {
   return s;
 }
 
+// Markers in id order, as Detect returns them.
+void SortById(std::vector<MarkerObservation>* v) {
+  std::sort(v->begin(), v->end(),
+            [](const MarkerObservation& a, const MarkerObservation& b) { return a.id < b.id; });
+}
+
 }  // namespace
 
 const char* CornerRefinementName(CornerRefinement r) {
@@ -237,8 +243,7 @@ std::vector<MarkerObservation> MarkerDetector::Accept(const cv::Mat& gray, std::
     out.push_back(m);
   }
   st->refine_ms += MsSince(t0);
-  std::sort(out.begin(), out.end(),
-            [](const MarkerObservation& a, const MarkerObservation& b) { return a.id < b.id; });
+  SortById(&out);
   return out;
 }
 
@@ -273,20 +278,22 @@ std::vector<MarkerObservation> MarkerDetector::Detect(const cv::Mat& gray, Detec
   if (!found && config_.fallback && !FastIsStandard() && !all_ids && fallback_wait_ == 0) {
     st->standard_search = true;
     DetectionStats fb;  // its rejections repeat the fast search's: not counted again
-    std::vector<MarkerObservation> more =
-        Accept(gray, Search(gray, full, floor, &fb, true), floor, &fb);
+    std::vector<Raw> raw = Search(gray, full, floor, &fb, true);
+    // Only ids the fast search did not find are refined and added.
+    raw.erase(std::remove_if(raw.begin(), raw.end(),
+                             [&](const Raw& r) {
+                               return std::any_of(
+                                   out.begin(), out.end(),
+                                   [&](const MarkerObservation& o) { return o.id == r.id; });
+                             }),
+              raw.end());
+    std::vector<MarkerObservation> more = Accept(gray, std::move(raw), floor, &fb);
     st->detect_ms += fb.detect_ms;
     st->refine_ms += fb.refine_ms;
-    for (MarkerObservation& m : more) {
-      const bool known = std::any_of(out.begin(), out.end(),
-                                     [&](const MarkerObservation& o) { return o.id == m.id; });
-      if (known) continue;
-      out.push_back(m);
-      ++st->fallback_found;
-    }
+    st->fallback_found = int(more.size());
+    out.insert(out.end(), more.begin(), more.end());
     if (st->fallback_found == 0) fallback_wait_ = kFallbackIdleFrames;
-    std::sort(out.begin(), out.end(),
-              [](const MarkerObservation& a, const MarkerObservation& b) { return a.id < b.id; });
+    SortById(&out);
   }
   if (out.empty()) {
     have_last_ = false;
