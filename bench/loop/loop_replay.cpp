@@ -169,8 +169,10 @@ Run ReadRun(const std::string& dir) {
   return run;
 }
 
-// The replay of one run with one arm; writes robot.csv and cycles.csv into out_dir.
-void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
+// The replay of one run with one arm; writes robot.csv and cycles.csv into out_dir. Returns the
+// poses its filter rejected as outliers (each run's poses are all real: a setting that rejects
+// more throws measurements away).
+uint64_t Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
   const sg::LoopSimInput& in = run.in;
   sg::LoopSimSettings set;
   set.filter = arm.filter;
@@ -178,7 +180,8 @@ void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
   set.registration = sg::LoadRegistration("data/virtual-cell/registration.yml");
   set.lead_ms = arm.lead_ms;
   set.ahead_correction_ms = arm.one_cycle_short ? -set.cycle_ms : 0;
-  const std::vector<sg::LoopSimCycle> sim = sg::SimulateLoop(in, set);
+  sg::LoopSimStats stats;
+  const std::vector<sg::LoopSimCycle> sim = sg::SimulateLoop(in, set, &stats);
 
   sg::PoseCsvWriter robot_csv(out_dir + "/robot.csv",
                               {"cycle", "ipoc", "answer", "answer_us", "send.Engage"});
@@ -200,17 +203,7 @@ void Replay(const Run& run, const Arm& arm, const std::string& out_dir) {
   }
   std::fclose(cyc);
   if (!robot_csv.Flush()) throw std::runtime_error(robot_csv.error());
-}
-
-// Poses the arm's filter rejects as outliers (each run's poses are all real: a setting that
-// rejects more throws measurements away).
-uint64_t Rejected(const Run& run, const sg::FilterConfig& config) {
-  sg::FilterConfig fc = config;
-  fc.frame_period_ms = 20;
-  sg::PoseFilter filter(fc);
-  for (const sg::LoopSimInput::Measurement& m : run.in.measurements)
-    filter.Update(m.pose, uint64_t(m.arrival_ns - run.in.base_ns));
-  return filter.rejected();
+  return stats.rejected;
 }
 
 // How closely the replayed filter reproduces the live one: its state after each measurement
@@ -305,9 +298,8 @@ int main(int argc, char** argv) {
         std::string out = keep.empty() ? std::string("/tmp") : keep;
         out += "/replay-" + std::to_string(::getpid()) + "-" + std::to_string(a);
         mkdir(out.c_str(), 0755);
-        Replay(run, arms[a], out);
+        rejected[a + 1] += Replay(run, arms[a], out);
         results[a + 1].push_back(Analyse(dir, out));
-        rejected[a + 1] += Rejected(run, arms[a].filter);
         if (keep.empty()) {
           std::remove((out + "/robot.csv").c_str());
           std::remove((out + "/cycles.csv").c_str());

@@ -6,7 +6,8 @@
 
 namespace sg {
 
-std::vector<LoopSimCycle> SimulateLoop(const LoopSimInput& in, const LoopSimSettings& s) {
+std::vector<LoopSimCycle> SimulateLoop(const LoopSimInput& in, const LoopSimSettings& s,
+                                       LoopSimStats* stats) {
   PoseFilter filter(s.filter);
   Guidance guidance(s.limits, s.registration);
   guidance.ResetSession();
@@ -49,6 +50,7 @@ std::vector<LoopSimCycle> SimulateLoop(const LoopSimInput& in, const LoopSimSett
         int64_t(st.measurement_ns) <= rt_now ? rt_now - int64_t(st.measurement_ns) : 0;
     pose_ns = now - age;
   }
+  if (stats) stats->rejected = filter.rejected();
   return out;
 }
 

@@ -50,7 +50,13 @@ struct LoopSimCycle {
   uint32_t limits = 0;  // LimitFlags of this cycle's answer
 };
 
-// One output per input cycle. Throws std::invalid_argument for invalid settings.
-std::vector<LoopSimCycle> SimulateLoop(const LoopSimInput& in, const LoopSimSettings& s);
+struct LoopSimStats {
+  uint64_t rejected = 0;  // poses the filter rejected as outliers
+};
+
+// One output per input cycle; *stats (if given) says what the filter did. Throws
+// std::invalid_argument for invalid settings.
+std::vector<LoopSimCycle> SimulateLoop(const LoopSimInput& in, const LoopSimSettings& s,
+                                       LoopSimStats* stats = nullptr);
 
 }  // namespace sg
