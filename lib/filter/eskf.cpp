@@ -130,10 +130,7 @@ Vector3d LogRotation(const Quaterniond& q_in) {
 }
 
 int EskfFilter::MostLikely(const Core& c) const {
-  int best = 0;
-  for (int j = 1; j < models_; ++j)
-    if (c.mu[j] > c.mu[best]) best = j;
-  return best;
+  return int(std::max_element(c.mu.begin(), c.mu.begin() + models_) - c.mu.begin());
 }
 
 EskfFilter::EskfFilter(const FilterConfig& config) : config_(config) {
@@ -334,9 +331,7 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
     logdet[j] = ldlt[j].vectorD().array().log().sum();
   }
   // Gate on the model that explains the pose best (a real motion must pass the moving model).
-  int best = 0;
-  for (int j = 1; j < n; ++j)
-    if (nis[j] < nis[best]) best = j;
+  int best = int(std::min_element(nis, nis + n) - nis);
   if (config_.fixed_model >= 0 && config_.fixed_model < n) best = config_.fixed_model;
 
   uint32_t reject = 0;
@@ -404,8 +399,7 @@ uint32_t EskfFilter::Process(Core* c, const Measurement& z) const {
     m.P = 0.5 * (m.P + m.P.transpose());
     loglik[j] = -0.5 * (nis[j] + logdet[j]);
   }
-  double lmax = loglik[0];
-  for (int j = 1; j < n; ++j) lmax = std::max(lmax, loglik[j]);
+  const double lmax = *std::max_element(loglik, loglik + n);
   double mu[kMaxModels], sum = 0;
   for (int j = 0; j < n; ++j) sum += (mu[j] = cbar[j] * std::exp(loglik[j] - lmax));
   if (config_.fixed_model < 0)
