@@ -18,6 +18,8 @@ gst_dep = dependency('gstreamer-1.0', version: gst_req)
 gstbase_dep = dependency('gstreamer-base-1.0', version: gst_req)
 gstvideo_dep = dependency('gstreamer-video-1.0', version: gst_req)
 gstapp_dep = dependency('gstreamer-app-1.0', version: gst_req)
+gstrtp_dep = dependency('gstreamer-rtp-1.0', version: gst_req)
+gstnet_dep = dependency('gstreamer-net-1.0', version: gst_req)
 gstcheck_dep = dependency('gstreamer-check-1.0', version: gst_req)
 # OpenCV 4.6 and Eigen headers are not warning-clean: treat them as system headers.
 opencv_dep = dependency('opencv4', version: '>= 4.6', include_type: 'system')

@@ -6,3 +6,4 @@ subdir('posefilter')    # posefilter, posesink
 subdir('rsisink')       # rsisink
 subdir('virtualrig')    # virtualrigsrc
 subdir('preview')       # stereopreview
+subdir('poselink')      # rtpposepay, rtpposedepay, poselinksink, poselinksrc

@@ -24,4 +24,5 @@ subdir('tracking')
 subdir('reliability')
 subdir('replay')
 subdir('elements')
+subdir('link')      # the remote link: lib/link and the poselink elements
 subdir('layering')  # lib/'s areas use only the areas below them

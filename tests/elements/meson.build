@@ -1,7 +1,8 @@
 # One test per element, GStreamer's convention (tests/elements/test_<element>.cpp), and the test
 # that holds every element's documentation to its behaviour. Each loads build/plugins through
 # GST_PLUGIN_PATH, so the plugins it uses are built first (depends).
-sg_plugins = [gstarucostereo, gstposefilter, gstrsisink, gstvirtualrig, gststereopreview]
+sg_plugins = [gstarucostereo, gstposefilter, gstrsisink, gstvirtualrig, gststereopreview,
+  gstposelink]
 element_tests = {
   'test_arucostereo': [[], [gstarucostereo]],
   'test_stereotriangulate': [[], [gstarucostereo]],
@@ -11,6 +12,10 @@ element_tests = {
   'test_virtualrigsrc': [[gstvideo_dep], [gstvirtualrig]],
   'test_stereopreview': [[gstapp_dep, gstvideo_dep, sg_run_file_dep],
                          [gststereopreview, gstarucostereo, gstvirtualrig]],
+  'test_rtpposepay': [[gstrtp_dep], [gstposelink]],
+  'test_rtpposedepay': [[gstrtp_dep], [gstposelink]],
+  'test_poselinksrc': [[gstapp_dep, threads_dep], [gstposelink]],
+  'test_poselinksink': [[gstapp_dep, threads_dep], [gstposelink]],
   'test_element_docs': [[], sg_plugins],
 }
 foreach t, spec : element_tests

@@ -27,6 +27,10 @@ const std::map<std::string, std::string> kElements = {
     {"rsisink", "plugins/rsisink/gstrsisink.cpp"},
     {"virtualrigsrc", "plugins/virtualrig/gstvirtualrigsrc.cpp"},
     {"stereopreview", "plugins/preview/gststereopreview.cpp"},
+    {"rtpposepay", "plugins/poselink/gstrtpposepay.cpp"},
+    {"rtpposedepay", "plugins/poselink/gstrtpposedepay.cpp"},
+    {"poselinksink", "plugins/poselink/gstposelinksink.cpp"},
+    {"poselinksrc", "plugins/poselink/gstposelinksrc.cpp"},
 };
 
 std::string ReadFile(const std::string &path) {

@@ -1,0 +1,396 @@
+/**
+ * SECTION:element-poselinksink
+ * @title: poselinksink
+ *
+ * The operator station's end of the remote link: sends the pose stream to the cell gateway's
+ * poselinksrc over RTP (rtpposepay, rtpbin with RTCP sender reports), encrypted and
+ * authenticated with SRTP (AES-128 counter mode, HMAC-SHA1-80; the master key from `key-file`,
+ * lib/link/key_file.h: a key file that others can read is refused).
+ *
+ * With `clock-port` (the default) the pipeline runs on the gateway's clock: this element
+ * provides a GstNetClientClock slaved to poselinksrc's GstNetTimeProvider, and waits up to
+ * `clock-timeout` for it to synchronise before going to PAUSED. Each pose then carries its
+ * exposure instant on the one clock that both hosts share (rtpposepay).
+ *
+ * `emulation` puts GStreamer's netsim into the link (lib/link/link_profile.h: lan, metro, wan),
+ * for tests and demos.
+ *
+ * Once a second (while poses flow) it posts a `poselinksink-stats` element message: `sent`
+ * (poses, count), `clock-synced` (boolean), `clock-offset` (the shared clock minus this host's
+ * monotonic clock, ns: between two hosts, their clocks' offset; between network namespaces of one
+ * host, the residual error of the synchronisation). The net clock also posts its own
+ * `gst-netclock-statistics` messages (rtt, rtt-average, local-clock-offset).
+ *
+ * Engine: lib/link/key_file.h (the key), lib/link/link_profile.h (the emulation); tests:
+ * tests/elements/test_poselinksink.cpp, and with poselinksrc tests/elements/test_poselinksrc.cpp.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 ... ! stereotriangulate calibration=cal.yml body=body.yml ! \
+ *     poselinksink host=198.51.100.2 port=5004 key-file=/etc/sensorguide/link.key
+ * ]|
+ */
+#ifdef HAVE_CONFIG_H
+#include "config.h"
+#endif
+
+#include "gstposelinksink.h"
+
+#include <gst/net/gstnet.h>
+
+#include <string>
+
+#include "link/key_file.h"
+#include "link/link_profile.h"
+#include "sgerror.h"
+
+GST_DEBUG_CATEGORY_STATIC(gst_pose_link_sink_debug);
+#define GST_CAT_DEFAULT gst_pose_link_sink_debug
+
+#define DEFAULT_HOST "127.0.0.1"
+#define DEFAULT_PORT 5004
+#define DEFAULT_CLOCK_PORT 5006
+#define DEFAULT_CLOCK_TIMEOUT_MS 10000
+#define DEFAULT_EMULATION "off"
+
+struct _GstPoseLinkSink {
+  GstBin parent;
+  GstElement *pay, *rtpbin, *enc, *netsim, *rtp_out, *rtcp_out;
+  gchar *missing;   // an element that could not be made, NULL = all there
+  GstClock *clock;  // the net client clock, from READY while clock-port > 0
+  GstClock *local;  // this host's monotonic clock, to measure clock-offset
+  // properties, under the object lock
+  gchar *host, *key_file, *clock_address, *emulation;
+  gint port, clock_port;
+  guint clock_timeout_ms;
+  // streaming
+  guint64 sent;
+  GstClockTime last_post;
+};
+
+G_DEFINE_TYPE(GstPoseLinkSink, gst_pose_link_sink, GST_TYPE_BIN);
+GST_ELEMENT_REGISTER_DEFINE(poselinksink, "poselinksink", GST_RANK_NONE, GST_TYPE_POSE_LINK_SINK);
+
+enum {
+  PROP_0,
+  PROP_HOST,
+  PROP_PORT,
+  PROP_KEY_FILE,
+  PROP_CLOCK_ADDRESS,
+  PROP_CLOCK_PORT,
+  PROP_CLOCK_TIMEOUT,
+  PROP_EMULATION,
+};
+
+static GstStaticPadTemplate sink_template =
+    GST_STATIC_PAD_TEMPLATE("sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            GST_STATIC_CAPS("application/x-marker-pose; application/x-pose-state; "
+                                            "application/x-aruco-stereo"));
+
+static GstElement *make(GstPoseLinkSink *self, const char *factory, const char *name) {
+  GstElement *e = gst_element_factory_make(factory, name);
+  if (!e) {
+    if (!self->missing) self->missing = g_strdup(factory);
+    return NULL;
+  }
+  gst_bin_add(GST_BIN(self), e);
+  return e;
+}
+
+// Counts the poses and posts the stats message once a second (the streaming thread).
+static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *, gpointer data) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
+  ++self->sent;
+  GstClock *local = self->local;
+  const GstClockTime now = gst_clock_get_time(local);
+  if (GST_CLOCK_TIME_IS_VALID(self->last_post) && now < self->last_post + GST_SECOND)
+    return GST_PAD_PROBE_OK;
+  self->last_post = now;
+  gboolean synced = FALSE;
+  gint64 offset = 0;
+  if (self->clock) {
+    synced = gst_clock_is_synced(self->clock);
+    const GstClockTime a = gst_clock_get_time(local);
+    const GstClockTime shared = gst_clock_get_time(self->clock);
+    const GstClockTime b = gst_clock_get_time(local);
+    offset = static_cast<gint64>(shared) - static_cast<gint64>(a / 2 + b / 2);
+  }
+  GstStructure *s =
+      gst_structure_new("poselinksink-stats", "sent", G_TYPE_UINT64, self->sent, "clock-synced",
+                        G_TYPE_BOOLEAN, synced, "clock-offset", G_TYPE_INT64, offset, NULL);
+  gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
+  return GST_PAD_PROBE_OK;
+}
+
+static void configure(GstPoseLinkSink *self) {
+  GST_OBJECT_LOCK(self);
+  const std::string host = self->host ? self->host : "",
+                    key_file = self->key_file ? self->key_file : "";
+  const std::string clock_address =
+      self->clock_address && *self->clock_address ? self->clock_address : host;
+  const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
+  const gint port = self->port, clock_port = self->clock_port;
+  GST_OBJECT_UNLOCK(self);
+
+  const sg::LinkProfile profile = sg::LinkProfileByName(emulation);
+  const sg::SrtpKey key = sg::LoadKeyFile(key_file);
+  GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
+  g_object_set(self->enc, "key", kb, NULL);
+  gst_buffer_unref(kb);
+  g_object_set(self->rtp_out, "host", host.c_str(), "port", port, NULL);
+  g_object_set(self->rtcp_out, "host", host.c_str(), "port", port + 1, NULL);
+  g_object_set(self->netsim, "delay-probability", profile.max_delay_ms > 0 ? 1.0f : 0.0f,
+               "min-delay", profile.min_delay_ms, "max-delay", profile.max_delay_ms,
+               "drop-probability", static_cast<gfloat>(profile.drop), "duplicate-probability",
+               static_cast<gfloat>(profile.duplicate), NULL);
+  if (clock_port > 0) {
+    GstClock *c = gst_net_client_clock_new("poselink-clock", clock_address.c_str(), clock_port, 0);
+    if (!c)
+      throw sg::Error(sg::ErrorCategory::kConfiguration, "cannot make a network clock client for " +
+                                                             clock_address + ":" +
+                                                             std::to_string(clock_port));
+    GstBus *bus = gst_element_get_bus(GST_ELEMENT(self));
+    if (bus) {
+      g_object_set(c, "bus", bus, NULL);  // its gst-netclock-statistics messages
+      gst_object_unref(bus);
+    }
+    gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), GST_OBJECT(c));
+    gst_object_unref(c);
+    // The parent bin chose its clock when we were added, before this one existed: tell it.
+    GST_OBJECT_FLAG_SET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
+    gst_element_post_message(GST_ELEMENT(self),
+                             gst_message_new_clock_provide(GST_OBJECT(self), self->clock, TRUE));
+  } else {
+    gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+    GST_OBJECT_FLAG_UNSET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
+  }
+  GST_INFO_OBJECT(self, "to %s:%d (RTCP %d), clock %s:%d, emulation %s", host.c_str(), port,
+                  port + 1, clock_address.c_str(), clock_port, emulation.c_str());
+}
+
+static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element, GstStateChange t) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(element);
+  if (t == GST_STATE_CHANGE_NULL_TO_READY) {
+    if (self->missing) {
+      GST_ELEMENT_ERROR(self, CORE, MISSING_PLUGIN, ("element '%s' is missing", self->missing),
+                        ("install gstreamer1.0-plugins-bad (srtp, netsim) and "
+                         "gstreamer1.0-plugins-good (rtpmanager, udp)"));
+      return GST_STATE_CHANGE_FAILURE;
+    }
+    if (!SG_TRY_ELEMENT(self, configure(self))) return GST_STATE_CHANGE_FAILURE;
+  }
+  if (t == GST_STATE_CHANGE_READY_TO_PAUSED) {
+    self->sent = 0;
+    self->last_post = GST_CLOCK_TIME_NONE;
+    if (self->clock) {
+      GST_OBJECT_LOCK(self);
+      const guint timeout_ms = self->clock_timeout_ms;
+      const std::string address = self->clock_address && *self->clock_address
+                                      ? self->clock_address
+                                      : (self->host ? self->host : "");
+      const gint clock_port = self->clock_port;
+      GST_OBJECT_UNLOCK(self);
+      if (!gst_clock_wait_for_sync(self->clock, timeout_ms * GST_MSECOND)) {
+        GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ,
+                          ("no time from the gateway's clock at %s:%d within %u ms",
+                           address.c_str(), clock_port, timeout_ms),
+                          ("is the gateway (poselinksrc clock-port) running, and is UDP port %d "
+                           "open towards it? Without one clock the poses' exposure instants "
+                           "mean nothing on the gateway",
+                           clock_port));
+        return GST_STATE_CHANGE_FAILURE;
+      }
+    }
+  }
+  const GstStateChangeReturn ret =
+      GST_ELEMENT_CLASS(gst_pose_link_sink_parent_class)->change_state(element, t);
+  if (t == GST_STATE_CHANGE_READY_TO_NULL) {
+    gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+    GST_OBJECT_FLAG_UNSET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
+  }
+  return ret;
+}
+
+static GstClock *gst_pose_link_sink_provide_clock(GstElement *element) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(element);
+  return self->clock ? GST_CLOCK(gst_object_ref(self->clock)) : NULL;
+}
+
+static void gst_pose_link_sink_set_property(GObject *object, guint id, const GValue *value,
+                                            GParamSpec *pspec) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(object);
+  GST_OBJECT_LOCK(self);
+  switch (id) {
+    case PROP_HOST:
+      g_free(self->host);
+      self->host = g_value_dup_string(value);
+      break;
+    case PROP_PORT:
+      self->port = g_value_get_int(value);
+      break;
+    case PROP_KEY_FILE:
+      g_free(self->key_file);
+      self->key_file = g_value_dup_string(value);
+      break;
+    case PROP_CLOCK_ADDRESS:
+      g_free(self->clock_address);
+      self->clock_address = g_value_dup_string(value);
+      break;
+    case PROP_CLOCK_PORT:
+      self->clock_port = g_value_get_int(value);
+      break;
+    case PROP_CLOCK_TIMEOUT:
+      self->clock_timeout_ms = g_value_get_uint(value);
+      break;
+    case PROP_EMULATION:
+      g_free(self->emulation);
+      self->emulation = g_value_dup_string(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void gst_pose_link_sink_get_property(GObject *object, guint id, GValue *value,
+                                            GParamSpec *pspec) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(object);
+  GST_OBJECT_LOCK(self);
+  switch (id) {
+    case PROP_HOST:
+      g_value_set_string(value, self->host);
+      break;
+    case PROP_PORT:
+      g_value_set_int(value, self->port);
+      break;
+    case PROP_KEY_FILE:
+      g_value_set_string(value, self->key_file);
+      break;
+    case PROP_CLOCK_ADDRESS:
+      g_value_set_string(value, self->clock_address);
+      break;
+    case PROP_CLOCK_PORT:
+      g_value_set_int(value, self->clock_port);
+      break;
+    case PROP_CLOCK_TIMEOUT:
+      g_value_set_uint(value, self->clock_timeout_ms);
+      break;
+    case PROP_EMULATION:
+      g_value_set_string(value, self->emulation);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void gst_pose_link_sink_finalize(GObject *object) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(object);
+  g_free(self->host);
+  g_free(self->key_file);
+  g_free(self->clock_address);
+  g_free(self->emulation);
+  g_free(self->missing);
+  gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+  gst_object_unref(self->local);
+  G_OBJECT_CLASS(gst_pose_link_sink_parent_class)->finalize(object);
+}
+
+static void gst_pose_link_sink_class_init(GstPoseLinkSinkClass *klass) {
+  GObjectClass *gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS(klass);
+  GST_DEBUG_CATEGORY_INIT(gst_pose_link_sink_debug, "poselinksink", 0,
+                          "sensorguide remote link, operator side");
+  gobject_class->set_property = gst_pose_link_sink_set_property;
+  gobject_class->get_property = gst_pose_link_sink_get_property;
+  gobject_class->finalize = gst_pose_link_sink_finalize;
+  element_class->change_state = gst_pose_link_sink_change_state;
+  element_class->provide_clock = gst_pose_link_sink_provide_clock;
+  const GParamFlags rw = static_cast<GParamFlags>(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS);
+  g_object_class_install_property(
+      gobject_class, PROP_HOST,
+      g_param_spec_string("host", "Host", "The cell gateway's address (IPv4 or name)", DEFAULT_HOST,
+                          rw));
+  g_object_class_install_property(
+      gobject_class, PROP_PORT,
+      g_param_spec_int("port", "Port",
+                       "UDP port of the gateway's poselinksrc: RTP on it, RTCP on the next one "
+                       "(port)",
+                       1, 65534, DEFAULT_PORT, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_KEY_FILE,
+      g_param_spec_string(
+          "key-file", "Key file",
+          "SRTP master key, 60 hexadecimal digits, mode 0600 (lib/link/key_file.h): "
+          "the same file as the gateway's (path)",
+          NULL, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_CLOCK_ADDRESS,
+      g_param_spec_string("clock-address", "Clock address",
+                          "Address of the gateway's clock server; empty = host", NULL, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_CLOCK_PORT,
+      g_param_spec_int("clock-port", "Clock port",
+                       "UDP port of the gateway's clock (poselinksrc clock-port): the pipeline "
+                       "runs on that clock; 0 = the pipeline's own clock (one host only) (port)",
+                       0, 65535, DEFAULT_CLOCK_PORT, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_CLOCK_TIMEOUT,
+      g_param_spec_uint("clock-timeout", "Clock timeout",
+                        "Longest wait for the gateway's clock to synchronise before PAUSED fails "
+                        "(ms)",
+                        1, 600000, DEFAULT_CLOCK_TIMEOUT_MS, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_EMULATION,
+      g_param_spec_string("emulation", "Network emulation",
+                          "netsim in the link, for tests and demos: off, lan, metro (5 +- 1 ms, "
+                          "0.1 % loss), wan (25 +- 8 ms, 1 % loss, duplicates, reordering)",
+                          DEFAULT_EMULATION, rw));
+  gst_element_class_add_static_pad_template(element_class, &sink_template);
+  gst_element_class_set_static_metadata(
+      element_class, "sensorguide remote link sink", "Sink/Network",
+      "Sends the pose stream to the cell gateway: RTP with RTCP, SRTP-encrypted and authenticated, "
+      "on the gateway's clock",
+      "sensorguide");
+}
+
+static void gst_pose_link_sink_init(GstPoseLinkSink *self) {
+  self->missing = NULL;
+  self->clock = NULL;
+  self->local = gst_system_clock_obtain();
+  self->host = g_strdup(DEFAULT_HOST);
+  self->key_file = NULL;
+  self->clock_address = NULL;
+  self->emulation = g_strdup(DEFAULT_EMULATION);
+  self->port = DEFAULT_PORT;
+  self->clock_port = DEFAULT_CLOCK_PORT;
+  self->clock_timeout_ms = DEFAULT_CLOCK_TIMEOUT_MS;
+  self->sent = 0;
+  self->last_post = GST_CLOCK_TIME_NONE;
+
+  self->pay = make(self, "rtpposepay", "pay");
+  self->rtpbin = make(self, "rtpbin", "rtpbin");
+  self->enc = make(self, "srtpenc", "srtpenc");
+  self->netsim = make(self, "netsim", "netsim");
+  self->rtp_out = make(self, "udpsink", "rtp");
+  self->rtcp_out = make(self, "udpsink", "rtcp");
+  GstPad *ghost = gst_ghost_pad_new_no_target_from_template(
+      "sink", gst_element_class_get_pad_template(GST_ELEMENT_GET_CLASS(self), "sink"));
+  gst_element_add_pad(GST_ELEMENT(self), ghost);
+  if (self->missing) return;
+  g_object_set(self->rtp_out, "sync", FALSE, "async", FALSE, NULL);
+  g_object_set(self->rtcp_out, "sync", FALSE, "async", FALSE, NULL);
+  g_object_set(self->enc, "rtp-cipher", 1 /* aes-128-icm */, "rtp-auth", 2 /* hmac-sha1-80 */,
+               "rtcp-cipher", 1, "rtcp-auth", 2, NULL);
+  GstPad *pay_sink = gst_element_get_static_pad(self->pay, "sink");
+  gst_ghost_pad_set_target(GST_GHOST_PAD(ghost), pay_sink);
+  gst_pad_add_probe(pay_sink, GST_PAD_PROBE_TYPE_BUFFER, on_pose, self, NULL);
+  gst_object_unref(pay_sink);
+  if (!gst_element_link_pads(self->pay, "src", self->rtpbin, "send_rtp_sink_0") ||
+      !gst_element_link_pads(self->rtpbin, "send_rtp_src_0", self->enc, "rtp_sink_0") ||
+      !gst_element_link_pads(self->enc, "rtp_src_0", self->netsim, "sink") ||
+      !gst_element_link(self->netsim, self->rtp_out) ||
+      !gst_element_link_pads(self->rtpbin, "send_rtcp_src_0", self->enc, "rtcp_sink_0") ||
+      !gst_element_link_pads(self->enc, "rtcp_src_0", self->rtcp_out, "sink"))
+    self->missing = g_strdup("(a link inside poselinksink failed)");
+}
