@@ -15,10 +15,11 @@
  * `emulation` puts GStreamer's netsim into the link (lib/link/link_profile.h: lan, metro, wan),
  * for tests and demos.
  *
- * Once a second (while poses flow) it posts a `poselinksink-stats` element message: `sent`
- * (poses, count), `clock-synced` (boolean), `clock-offset` (the shared clock minus this host's
- * monotonic clock, ns: between two hosts, their clocks' offset; between network namespaces of one
- * host, the residual error of the synchronisation). The net clock also posts its own
+ * Once a second while poses flow, and at EOS, it posts a `poselinksink-stats` element message:
+ * `sent` (poses, count), `clock-synced` (boolean), `clock-offset` (the shared clock minus this
+ * host's monotonic clock, ns: between two hosts, their clocks' offset; between network namespaces
+ * of one host, the residual error of the synchronisation), `clock-offset-max` (its largest size
+ * since start, ns; sampled once a second). The net clock also posts its own
  * `gst-netclock-statistics` messages (rtt, rtt-average, local-clock-offset).
  *
  * Engine: lib/link/key_file.h (the key), lib/link/link_profile.h (the emulation); tests:
@@ -66,6 +67,7 @@ struct _GstPoseLinkSink {
   // streaming
   guint64 sent;
   GstClockTime last_post;
+  gint64 max_offset;  // largest |clock-offset| seen once synchronised (ns)
 };
 
 G_DEFINE_TYPE(GstPoseLinkSink, gst_pose_link_sink, GST_TYPE_BIN);
@@ -97,15 +99,9 @@ static GstElement *make(GstPoseLinkSink *self, const char *factory, const char *
   return e;
 }
 
-// Counts the poses and posts the stats message once a second (the streaming thread).
-static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *, gpointer data) {
-  GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
-  ++self->sent;
+// The stats message (the streaming thread).
+static void post_stats(GstPoseLinkSink *self) {
   GstClock *local = self->local;
-  const GstClockTime now = gst_clock_get_time(local);
-  if (GST_CLOCK_TIME_IS_VALID(self->last_post) && now < self->last_post + GST_SECOND)
-    return GST_PAD_PROBE_OK;
-  self->last_post = now;
   gboolean synced = FALSE;
   gint64 offset = 0;
   if (self->clock) {
@@ -114,11 +110,28 @@ static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *, gpointer data) {
     const GstClockTime shared = gst_clock_get_time(self->clock);
     const GstClockTime b = gst_clock_get_time(local);
     offset = static_cast<gint64>(shared) - static_cast<gint64>(a / 2 + b / 2);
+    if (synced) self->max_offset = MAX(self->max_offset, ABS(offset));
   }
   GstStructure *s =
       gst_structure_new("poselinksink-stats", "sent", G_TYPE_UINT64, self->sent, "clock-synced",
-                        G_TYPE_BOOLEAN, synced, "clock-offset", G_TYPE_INT64, offset, NULL);
+                        G_TYPE_BOOLEAN, synced, "clock-offset", G_TYPE_INT64, offset,
+                        "clock-offset-max", G_TYPE_INT64, self->max_offset, NULL);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
+}
+
+// Counts the poses, posts the stats once a second and at EOS (the final counts).
+static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *info, gpointer data) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
+  if (GST_PAD_PROBE_INFO_TYPE(info) & GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) {
+    if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS) post_stats(self);
+    return GST_PAD_PROBE_OK;
+  }
+  ++self->sent;
+  const GstClockTime now = gst_clock_get_time(self->local);
+  if (GST_CLOCK_TIME_IS_VALID(self->last_post) && now < self->last_post + GST_SECOND)
+    return GST_PAD_PROBE_OK;
+  self->last_post = now;
+  post_stats(self);
   return GST_PAD_PROBE_OK;
 }
 
@@ -182,6 +195,7 @@ static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element,
   if (t == GST_STATE_CHANGE_READY_TO_PAUSED) {
     self->sent = 0;
     self->last_post = GST_CLOCK_TIME_NONE;
+    self->max_offset = 0;
     if (self->clock) {
       GST_OBJECT_LOCK(self);
       const guint timeout_ms = self->clock_timeout_ms;
@@ -367,6 +381,7 @@ static void gst_pose_link_sink_init(GstPoseLinkSink *self) {
   self->clock_timeout_ms = DEFAULT_CLOCK_TIMEOUT_MS;
   self->sent = 0;
   self->last_post = GST_CLOCK_TIME_NONE;
+  self->max_offset = 0;
 
   self->pay = make(self, "rtpposepay", "pay");
   self->rtpbin = make(self, "rtpbin", "rtpbin");
@@ -384,7 +399,10 @@ static void gst_pose_link_sink_init(GstPoseLinkSink *self) {
                "rtcp-cipher", 1, "rtcp-auth", 2, NULL);
   GstPad *pay_sink = gst_element_get_static_pad(self->pay, "sink");
   gst_ghost_pad_set_target(GST_GHOST_PAD(ghost), pay_sink);
-  gst_pad_add_probe(pay_sink, GST_PAD_PROBE_TYPE_BUFFER, on_pose, self, NULL);
+  gst_pad_add_probe(
+      pay_sink,
+      static_cast<GstPadProbeType>(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM),
+      on_pose, self, NULL);
   gst_object_unref(pay_sink);
   if (!gst_element_link_pads(self->pay, "src", self->rtpbin, "send_rtp_sink_0") ||
       !gst_element_link_pads(self->rtpbin, "send_rtp_src_0", self->enc, "rtp_sink_0") ||

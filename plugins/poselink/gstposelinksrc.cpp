@@ -19,11 +19,16 @@
  * `latency` is the jitter buffer's (rtpbin): 0, the default, pushes every pose as it comes; a pose
  * that a newer one overtook is dropped (the filter needs time order, and the newer one holds more).
  *
- * Once a second while packets arrive it posts a `poselinksrc-stats` element message (also the
- * `stats` property), counts since start: `packets` (RTP and RTCP received), `rejected` (dropped
- * by SRTP: wrong key, tampered, replayed, malformed), `poses` (pushed), `lost` (RTP sequence
- * gaps), `out-of-order` (duplicates and overtaken poses, dropped), `senders` (SSRCs that
- * authenticated).
+ * Once a second while packets arrive, and at EOS, it posts a `poselinksrc-stats` element message
+ * (also the `stats` property), counts since start: `packets` (RTP and RTCP received), `rejected`
+ * (dropped by SRTP: wrong key, tampered, replayed, malformed), `poses` (pushed), `lost` (RTP
+ * sequence gaps), `out-of-order` (duplicates and overtaken poses, dropped), `outages` (silences
+ * longer than `link-timeout`), `senders` (SSRCs that authenticated).
+ *
+ * After an outage (the station crashed or stalled, the network went down: the robot halted on
+ * the stale pose meanwhile) the robot follows again only after a fresh engage: the first pose
+ * after the silence comes with the `sensorguide/link-restored` event, on which rsisink stops
+ * following (rtpposedepay's `link-timeout`).
  *
  * Engine: lib/link/key_file.h (the key), the payload in lib/link/pose_rtp.h; tests:
  * tests/elements/test_poselinksrc.cpp.
@@ -73,9 +78,13 @@ struct LinkState {
   struct Count {
     guint64 in = 0, out = 0, rejected = 0, out_at_last_in = 0;
     void In() {
+      Settle();
+      ++in;
+    }
+    // The last packet's fate, once nothing is in flight (at the next packet, or at EOS).
+    void Settle() {
       if (in > 0 && out == out_at_last_in) ++rejected;
       out_at_last_in = out;
-      ++in;
     }
   } rtp, rtcp;
   GstClockTime last_post = GST_CLOCK_TIME_NONE;
@@ -98,7 +107,16 @@ struct _GstPoseLinkSrc {
 G_DEFINE_TYPE(GstPoseLinkSrc, gst_pose_link_src, GST_TYPE_BIN);
 GST_ELEMENT_REGISTER_DEFINE(poselinksrc, "poselinksrc", GST_RANK_NONE, GST_TYPE_POSE_LINK_SRC);
 
-enum { PROP_0, PROP_ADDRESS, PROP_PORT, PROP_KEY_FILE, PROP_CLOCK_PORT, PROP_LATENCY, PROP_STATS };
+enum {
+  PROP_0,
+  PROP_ADDRESS,
+  PROP_PORT,
+  PROP_KEY_FILE,
+  PROP_CLOCK_PORT,
+  PROP_LATENCY,
+  PROP_LINK_TIMEOUT,
+  PROP_STATS
+};
 
 static GstStaticPadTemplate src_template =
     GST_STATIC_PAD_TEMPLATE("src", GST_PAD_SRC, GST_PAD_ALWAYS,
@@ -118,20 +136,21 @@ static GstElement *make(GstPoseLinkSrc *self, const char *factory, const char *n
 static GstStructure *make_stats(GstPoseLinkSrc *self) {
   GstStructure *d = NULL;
   g_object_get(self->depay, "stats", &d, NULL);
-  guint64 poses = 0, lost = 0, out_of_order = 0;
+  guint64 poses = 0, lost = 0, out_of_order = 0, outages = 0;
   if (d) {
     gst_structure_get_uint64(d, "poses", &poses);
     gst_structure_get_uint64(d, "lost", &lost);
     gst_structure_get_uint64(d, "out-of-order", &out_of_order);
+    gst_structure_get_uint64(d, "outages", &outages);
     gst_structure_free(d);
   }
   LinkState *st = self->state;
   std::lock_guard<std::mutex> lock(st->mutex);
-  return gst_structure_new("poselinksrc-stats", "packets", G_TYPE_UINT64, st->rtp.in + st->rtcp.in,
-                           "rejected", G_TYPE_UINT64, st->rtp.rejected + st->rtcp.rejected, "poses",
-                           G_TYPE_UINT64, poses, "lost", G_TYPE_UINT64, lost, "out-of-order",
-                           G_TYPE_UINT64, out_of_order, "senders", G_TYPE_UINT64,
-                           static_cast<guint64>(st->authenticated.size()), NULL);
+  return gst_structure_new(
+      "poselinksrc-stats", "packets", G_TYPE_UINT64, st->rtp.in + st->rtcp.in, "rejected",
+      G_TYPE_UINT64, st->rtp.rejected + st->rtcp.rejected, "poses", G_TYPE_UINT64, poses, "lost",
+      G_TYPE_UINT64, lost, "out-of-order", G_TYPE_UINT64, out_of_order, "outages", G_TYPE_UINT64,
+      outages, "senders", G_TYPE_UINT64, static_cast<guint64>(st->authenticated.size()), NULL);
 }
 
 // Every packet into srtpdec (both pads, their streaming threads, before srtpdec's lock): count
@@ -198,6 +217,21 @@ static GstCaps *on_request_key(GstElement *, guint ssrc, gpointer data) {
     st->pending.emplace(ssrc, gst_clock_get_time(self->local));
   }
   return gst_caps_ref(st->key_caps);
+}
+
+// EOS out of the depayloader: nothing is in flight any more, the counts are final; post them.
+static GstPadProbeReturn on_eos(GstPad *, GstPadProbeInfo *info, gpointer data) {
+  GstPoseLinkSrc *self = GST_POSE_LINK_SRC(data);
+  if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) != GST_EVENT_EOS) return GST_PAD_PROBE_OK;
+  {
+    LinkState *st = self->state;
+    std::lock_guard<std::mutex> lock(st->mutex);
+    for (LinkState::Count *c : {&st->rtp, &st->rtcp})
+      if (c->in > 0 && c->out == c->out_at_last_in && c->in > c->out + c->rejected) c->Settle();
+  }
+  gst_element_post_message(GST_ELEMENT(self),
+                           gst_message_new_element(GST_OBJECT(self), make_stats(self)));
+  return GST_PAD_PROBE_OK;
 }
 
 // rtpbin's pad for a new sender: the depayloader follows it (an operator station that restarted
@@ -322,6 +356,9 @@ static void gst_pose_link_src_set_property(GObject *object, guint id, const GVal
     case PROP_LATENCY:
       self->latency_ms = g_value_get_uint(value);
       break;
+    case PROP_LINK_TIMEOUT:
+      if (self->depay) g_object_set_property(G_OBJECT(self->depay), "link-timeout", value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -351,6 +388,12 @@ static void gst_pose_link_src_get_property(GObject *object, guint id, GValue *va
       break;
     case PROP_LATENCY:
       g_value_set_uint(value, self->latency_ms);
+      break;
+    case PROP_LINK_TIMEOUT:
+      if (self->depay)
+        g_object_get_property(G_OBJECT(self->depay), "link-timeout", value);
+      else
+        g_value_set_uint(value, 200);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
@@ -410,10 +453,17 @@ static void gst_pose_link_src_class_init(GstPoseLinkSrcClass *klass) {
                         "without it; 0 = never wait (ms)",
                         0, 10000, DEFAULT_LATENCY_MS, rw));
   g_object_class_install_property(
+      gobject_class, PROP_LINK_TIMEOUT,
+      g_param_spec_uint("link-timeout", "Link timeout",
+                        "A packet after a silence longer than this is an outage: rsisink stops "
+                        "following until a fresh engage (rtpposedepay); 0 = never; keep it at "
+                        "rsisink's stale-timeout (ms)",
+                        0, 600000, 200, rw));
+  g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",
                          "Counters since start (counts): packets, rejected, poses, lost, "
-                         "out-of-order, senders, as in the poselinksrc-stats message",
+                         "out-of-order, outages, senders, as in the poselinksrc-stats message",
                          GST_TYPE_STRUCTURE,
                          static_cast<GParamFlags>(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
   gst_element_class_add_static_pad_template(element_class, &src_template);
@@ -446,6 +496,7 @@ static void gst_pose_link_src_init(GstPoseLinkSrc *self) {
   if (self->missing) return;
   GstPad *depay_src = gst_element_get_static_pad(self->depay, "src");
   gst_ghost_pad_set_target(GST_GHOST_PAD(ghost), depay_src);
+  gst_pad_add_probe(depay_src, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_eos, self, NULL);
   gst_object_unref(depay_src);
   g_signal_connect(self->dec, "request-key", G_CALLBACK(on_request_key), self);
   g_signal_connect(self->rtpbin, "pad-added", G_CALLBACK(on_pad_added), self);

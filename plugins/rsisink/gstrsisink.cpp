@@ -21,7 +21,10 @@
  * robot model's dead time and drive lag); posefilter answers with its
  * prediction. When nothing answers it uses the newest pose buffer. It never follows before it is
  * engaged (`engaged`, the `engage` / `disengage` action signals, or the controller's digital input
- * named by `engage-input`).
+ * named by `engage-input`). After an outage of the remote pose link (the
+ * `sensorguide/link-restored` event from poselinksrc, plugins/common/sglinkevent.h) it stops
+ * following and warns: the robot, halted on the stale pose meanwhile, follows again only after a
+ * fresh engage (a new rising edge of the input, or `engaged` set again).
  *
  * ## Messages
  * `rsisink-stats`, an element message posted once a second; the `stats` property returns the
@@ -88,6 +91,7 @@
 #include "robot/answerer.h"
 #include "rsi/robot_model.h"
 #include "sgerror.h"
+#include "sglinkevent.h"
 #include "sgposequery.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_rsi_sink_debug);
@@ -331,6 +335,22 @@ static void gst_rsi_sink_engage(GstRsiSink *self) {
 static void gst_rsi_sink_disengage(GstRsiSink *self) {
   GST_INFO_OBJECT(self, "disengage");
   self->impl->answerer.SetEngaged(false);
+}
+
+// The pose link was silent (sglinkevent.h): the robot halted on the stale pose; it must not
+// follow the poses that come back by itself. Stop following: a fresh engage is needed.
+static gboolean gst_rsi_sink_event(GstBaseSink *sink, GstEvent *event) {
+  GstRsiSink *self = GST_RSI_SINK(sink);
+  double silence_ms = 0;
+  if (sg_link_restored_event_parse(event, &silence_ms) && self->impl->answerer.engaged()) {
+    self->impl->answerer.SetEngaged(false);
+    GST_ELEMENT_WARNING(self, RESOURCE, READ,
+                        ("the pose link was silent for %.0f ms: the robot stopped and holds; "
+                         "engage again to follow",
+                         silence_ms),
+                        ("a fresh rising edge of the engage input, or engaged=true"));
+  }
+  return GST_BASE_SINK_CLASS(gst_rsi_sink_parent_class)->event(sink, event);
 }
 
 static void gst_rsi_sink_set_property(GObject *object, guint prop_id, const GValue *value,
@@ -829,6 +849,7 @@ static void gst_rsi_sink_class_init(GstRsiSinkClass *klass) {
   base_class->stop = GST_DEBUG_FUNCPTR(gst_rsi_sink_stop);
   base_class->set_caps = GST_DEBUG_FUNCPTR(gst_rsi_sink_set_caps);
   base_class->render = GST_DEBUG_FUNCPTR(gst_rsi_sink_render);
+  base_class->event = GST_DEBUG_FUNCPTR(gst_rsi_sink_event);
 
   GST_DEBUG_CATEGORY_INIT(gst_rsi_sink_debug, "rsisink", 0, "KUKA RSI sink");
 }

@@ -13,7 +13,7 @@ element_tests = {
   'test_stereopreview': [[gstapp_dep, gstvideo_dep, sg_run_file_dep],
                          [gststereopreview, gstarucostereo, gstvirtualrig]],
   'test_rtpposepay': [[gstrtp_dep], [gstposelink]],
-  'test_rtpposedepay': [[gstrtp_dep], [gstposelink]],
+  'test_rtpposedepay': [[gstrtp_dep, sg_gst_common_dep], [gstposelink]],
   'test_poselinksrc': [[gstapp_dep, threads_dep], [gstposelink]],
   'test_poselinksink': [[gstapp_dep, threads_dep], [gstposelink]],
   'test_element_docs': [[], sg_plugins],

@@ -33,6 +33,10 @@ GST_START_TEST(test_runs_on_the_gateway_clock) {
         std::printf("clock offset %" G_GINT64_FORMAT " ns after %" G_GUINT64_FORMAT " poses\n",
                     offset, sent);
         ck_assert_int_lt(offset < 0 ? -offset : offset, 1000000);
+        gint64 max = -1;
+        ck_assert(gst_structure_get_int64(s, "clock-offset-max", &max));
+        ck_assert_int_ge(max, offset < 0 ? -offset : offset);
+        ck_assert_int_lt(max, 1000000);
         ++stats;
       }
       gst_message_unref(m);

@@ -13,6 +13,7 @@
 
 #include "core/wire.h"
 #include "rsi_loopback.h"
+#include "sglinkevent.h"
 #include "sgposequery.h"
 #include "sgtest.h"
 
@@ -241,6 +242,54 @@ GST_START_TEST(test_engage_by_signal_property_and_input) {
   Cycle(c, ipoc += 4, "Engage", 0);
   g_object_get(h->element, "engaged", &engaged, NULL);
   ck_assert(!engaged);
+  gst_harness_teardown(h);
+}
+GST_END_TEST;
+
+// After an outage of the remote pose link (the link-restored event, in the stream) it stops
+// following, warns, and follows again only after a fresh rising edge of the engage input.
+GST_START_TEST(test_link_outage_needs_a_fresh_engage) {
+  GstHarness* h = NewSink();
+  g_object_set(h->element, "engage-input", "Engage", NULL);
+  gst_harness_play(h);
+  LoopbackController c(Config(), BoundPort(h));
+  uint64_t ipoc = 40;
+  Cycle(c, ipoc += 4, "Engage", 0);
+  Cycle(c, ipoc += 4, "Engage", 1);
+  PushPose(h, 0, 0, 800);
+  Cycle(c, ipoc += 4, "Engage", 1);  // fetched after this answer, used from the next one on
+  Cycle(c, ipoc += 4, "Engage", 1);
+  ASSERT_STATE(h, "tracking");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  ck_assert(gst_harness_push_event(h, sg_link_restored_event_new(850)));
+  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING);
+  ck_assert_msg(m != nullptr, "no warning on the bus");
+  GError* e = nullptr;
+  gst_message_parse_warning(m, &e, nullptr);
+  ck_assert_msg(std::string(e->message).find("silent for 850 ms") != std::string::npos, "%s",
+                e->message);
+  g_error_free(e);
+  gst_message_unref(m);
+  gboolean engaged = TRUE;
+  g_object_get(h->element, "engaged", &engaged, NULL);
+  ck_assert(!engaged);
+  // Poses come back, the input is still high: no following.
+  PushPose(h, 5, 0, 800);
+  Cycle(c, ipoc += 4, "Engage", 1);
+  Cycle(c, ipoc += 4, "Engage", 1);
+  ASSERT_STATE(h, "disengaged");
+  // A fresh engage: down and up again.
+  Cycle(c, ipoc += 4, "Engage", 0);
+  Cycle(c, ipoc += 4, "Engage", 1);
+  g_object_get(h->element, "engaged", &engaged, NULL);
+  ck_assert(engaged);
+  // The event while disengaged says nothing.
+  g_object_set(h->element, "engaged", FALSE, NULL);
+  ck_assert(gst_harness_push_event(h, sg_link_restored_event_new(900)));
+  ck_assert(gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING) == nullptr);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
   gst_harness_teardown(h);
 }
 GST_END_TEST;
@@ -617,6 +666,7 @@ static Suite* rsisink_suite(void) {
   tcase_add_test(tc, test_follows_within_limits);
   tcase_add_test(tc, test_stale_pose_halts_and_answers_continue);
   tcase_add_test(tc, test_engage_by_signal_property_and_input);
+  tcase_add_test(tc, test_link_outage_needs_a_fresh_engage);
   tcase_add_test(tc, test_relative_mode);
   tcase_add_test(tc, test_bad_telegrams_never_move_the_robot);
   tcase_add_test(tc, test_statistics_and_ipoc_gaps);

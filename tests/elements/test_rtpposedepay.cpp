@@ -6,6 +6,7 @@
 
 #include "core/wire.h"
 #include "link/pose_rtp.h"
+#include "sglinkevent.h"
 #include "sgtest.h"
 
 namespace {
@@ -106,6 +107,34 @@ GST_START_TEST(test_order_loss_and_malformed) {
 }
 GST_END_TEST;
 
+// A packet after a silence beyond link-timeout comes after the link-restored event; a shorter gap
+// does not.
+GST_START_TEST(test_outage_sends_link_restored) {
+  GstHarness *h = NewDepay();
+  g_object_set(h->element, "link-timeout", 200u, NULL);
+  const GstClockTime base = gst_element_get_base_time(h->element);
+  gst_harness_set_time(h, GST_SECOND);
+  gst_harness_push(h, Packet(1, base + GST_SECOND, 1));
+  gst_harness_set_time(h, GST_SECOND + 150 * GST_MSECOND);
+  gst_harness_push(h, Packet(2, base + GST_SECOND + 20 * GST_MSECOND, 2));
+  gst_harness_set_time(h, GST_SECOND + 500 * GST_MSECOND);
+  gst_harness_push(h, Packet(3, base + GST_SECOND + 40 * GST_MSECOND, 3));
+  ck_assert_uint_eq(gst_harness_buffers_received(h), 3);
+  int restored = 0;
+  while (GstEvent *e = gst_harness_try_pull_event(h)) {
+    double ms = 0;
+    if (sg_link_restored_event_parse(e, &ms)) {
+      ++restored;
+      SG_ASSERT_NEAR(ms, 350, 1e-6);
+    }
+    gst_event_unref(e);
+  }
+  ck_assert_int_eq(restored, 1);
+  ck_assert_uint_eq(Stat(h, "outages"), 1);
+  gst_harness_teardown(h);
+}
+GST_END_TEST;
+
 GST_START_TEST(test_round_trip_through_the_payloader) {
   GstHarness *h = gst_harness_new_parse("rtpposepay ! rtpposedepay");
   gst_harness_set_src_caps_str(h, "application/x-pose-state,framerate=25/1");
@@ -141,6 +170,7 @@ static Suite *rtpposedepay_suite(void) {
   suite_add_tcase(s, tc);
   tcase_add_test(tc, test_exposure_becomes_running_time);
   tcase_add_test(tc, test_order_loss_and_malformed);
+  tcase_add_test(tc, test_outage_sends_link_restored);
   tcase_add_test(tc, test_round_trip_through_the_payloader);
   return s;
 }
