@@ -77,47 +77,26 @@ fi
 cat > "$OUT/cell.sh" <<INNER
 set -u
 cd "$ROOT"
+. scripts/lib/engage.sh
 "$BUILD/tools/sg-run/sg-run" \$SG_RIG --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \\
     --duration 60 \\
     pipelines/virtual-cell.pipeline OUT="$OUT" RSI_OPTIONS="$RSI_OPTIONS" \$SG_VARS ${DEMO_VARS:-} \\
     > "$OUT/sg-run.log" 2>&1 &
 SG=\$!
-for i in \$(seq 200); do
-  grep -q ':C000 ' /proc/net/udp && break  # 49152, bound by rsisink
-  kill -0 \$SG 2>/dev/null || break
-  sleep 0.05
-done
+wait_for_udp_port 49152 \$SG  # bound by rsisink
 # The controller starts RSI once the sensor runs (sg-run's first status line), as in a cell.
-for i in \$(seq 200); do
-  grep -q '] cam' "$OUT/sg-run.log" && break
-  kill -0 \$SG 2>/dev/null || break
-  sleep 0.05
-done
-# The trajectory clock: the first ground-truth row's exposure minus its trajectory time.
-IFS=, read -ra row < <(sed -n 2p "$OUT/truth.csv")
-if [ \${#row[@]} -lt 14 ]; then
-  echo "no ground truth yet in $OUT/truth.csv: the cameras did not start" > "$OUT/krc4-sim.log"
+wait_for_line "$OUT/sg-run.log" '] cam' \$SG
+if ! e=\$(engage_cycle "$OUT/truth.csv" "$ENGAGE_LIST" 500 2>"$OUT/krc4-sim.log"); then
   echo 1 > "$OUT/krc4-sim.rc"
 else
-  epoch=\$(( row[0] - row[13] ))
-  now=\$(( \$(date +%s%N) - epoch ))
-  engage=-1
-  for at in $ENGAGE_LIST; do
-    c=\$(( (\${at%%:*} - now) / 4000000 ))
-    if [ \$c -ge 500 ]; then engage=\$c; engage_at=\${at#*:}; break; fi
-  done
-  if [ \$engage -lt 0 ]; then
-    echo "the pipeline came up too late (trajectory time \$(( now / 1000000 )) ms; engage choices $ENGAGE_CHOICES s)" > "$OUT/krc4-sim.log"
-    echo 1 > "$OUT/krc4-sim.rc"
-  else
-    seconds=\$(( (engage * 4 + $RUN_AFTER_ENGAGE * 1000 + 999) / 1000 ))
-    echo "engaged at trajectory time \$engage_at s (krc4-sim cycle \$engage; it started at trajectory time \$(( now / 1000000 )) ms)" > "$OUT/engage.txt"
-    kill -0 \$SG 2>/dev/null &&
-    "$BUILD/tools/krc4-sim/krc4-sim" --config rsi/sensorguide.xml --seconds \$seconds \\
-        --engage-at-cycle \$engage --csv "$OUT/robot.csv" --summary "$OUT/robot.txt" $KRC4_CPU \\
-        > "$OUT/krc4-sim.log" 2>&1
-    echo \$? > "$OUT/krc4-sim.rc"
-  fi
+  read -r engage engage_at now_ms <<<"\$e"
+  seconds=\$(( (engage * 4 + $RUN_AFTER_ENGAGE * 1000 + 999) / 1000 ))
+  echo "engaged at trajectory time \$engage_at s (krc4-sim cycle \$engage; it started at trajectory time \$now_ms ms)" > "$OUT/engage.txt"
+  kill -0 \$SG 2>/dev/null &&
+  "$BUILD/tools/krc4-sim/krc4-sim" --config rsi/sensorguide.xml --seconds \$seconds \\
+      --engage-at-cycle \$engage --csv "$OUT/robot.csv" --summary "$OUT/robot.txt" $KRC4_CPU \\
+      > "$OUT/krc4-sim.log" 2>&1
+  echo \$? > "$OUT/krc4-sim.rc"
 fi
 kill -INT \$SG 2>/dev/null  # the run is over: sg-run ends with EOS (else at --duration)
 wait \$SG

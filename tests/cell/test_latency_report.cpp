@@ -45,6 +45,10 @@ GST_START_TEST(test_figures) {
   SG_ASSERT_NEAR(r.states_per_s, 3 / 0.060, 1e-6);
   const std::string text = sg::FormatLatencyReport(r);
   ck_assert(text.find("beyond transfer") != std::string::npos);
+  // An operator station of the remote set-up logs frames but no states: no table of zeros.
+  const std::string none = sg::FormatLatencyReport(sg::LatencyReport{});
+  ck_assert(none.find("no pair reached a filtered state") != std::string::npos);
+  ck_assert(none.find("median") == std::string::npos);
 }
 GST_END_TEST;
 

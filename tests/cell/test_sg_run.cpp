@@ -227,6 +227,9 @@ GST_START_TEST(test_shipped_pipelines_parse) {
              GST_STATE_PLAYING, true)
           .c_str(),
       "");
+  const std::string key = dir + "/link.key";  // the remote link's, mode 0600 (lib/link/key_file.h)
+  WriteFile(key, "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d\n");
+  chmod(key.c_str(), 0600);
   const std::map<std::string, std::string> values = {
       {"OUT", dir},
       {"RECORDING", rec},
@@ -238,11 +241,16 @@ GST_START_TEST(test_shipped_pipelines_parse) {
       {"RSI_PORT", std::to_string(20000 + g_random_int_range(0, 20000))},
       {"CONTROLLER", "127.0.0.1"},
       {"REGISTRATION", SgSourcePath("data/virtual-cell/registration.yml")},
-      {"PREVIEW_SINK", "fakesink sync=false"}};
+      {"PREVIEW_SINK", "fakesink sync=false"},
+      {"KEY", key},
+      {"CELL_HOST", "127.0.0.1"},
+      {"POSE_PORT", std::to_string(20000 + 2 * g_random_int_range(0, 10000))},
+      {"CLOCK_PORT", std::to_string(40001 + 2 * g_random_int_range(0, 10000))}};
   const std::map<std::string, GstState> run_to = {
       {"preview", GST_STATE_PLAYING},    {"replay", GST_STATE_PLAYING},
       {"virtual-cell", GST_STATE_READY}, {"cell", GST_STATE_READY},
-      {"record", GST_STATE_READY},       {"calibration-capture", GST_STATE_READY}};
+      {"record", GST_STATE_READY},       {"calibration-capture", GST_STATE_READY},
+      {"operator", GST_STATE_READY},     {"gateway", GST_STATE_READY}};
   for (const auto& f : run_to) {
     const std::string path = SgSourcePath("pipelines/" + f.first + ".pipeline");
     auto t = sg::LoadPipelineTemplate(path);

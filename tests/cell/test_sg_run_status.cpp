@@ -104,6 +104,25 @@ GST_START_TEST(test_element_messages) {
 }
 GST_END_TEST;
 
+// A gateway: the poses out of poselinksrc, and what the link lost and SRTP rejected.
+GST_START_TEST(test_link_part) {
+  sg::StatusBoard b;
+  b.have_link = true;
+  b.link.n = 100;
+  GstStructure *link = Parse(
+      "poselinksrc-stats, packets=(guint64)420, rejected=(guint64)300, poses=(guint64)100, "
+      "lost=(guint64)3, out-of-order=(guint64)0, senders=(guint64)1");
+  std::map<std::string, std::string> stats;
+  Has(b.Line(2, 2, {}, &stats), "link 50.0 poses/s");
+  b.TakeMessage("link", link);
+  b.link.n = 150;
+  Has(b.Line(3, 1, {}, &stats), "link 50.0 poses/s, 3 lost, 300 rejected");
+  ck_assert_str_eq(stats.at("link_rejected").c_str(), "300");
+  ck_assert_str_eq(stats.at("link_poses").c_str(), "150");
+  gst_structure_free(link);
+}
+GST_END_TEST;
+
 // The camera watchdog: a camera still for over a second while the other runs is named once; it is
 // named again when it delivers anew; nothing is said while both are still, or once the run ends.
 GST_START_TEST(test_camera_watchdog) {
@@ -146,6 +165,7 @@ static Suite *sg_run_status_suite(void) {
   tcase_add_test(tc, test_counters_and_rates);
   tcase_add_test(tc, test_recording_part);
   tcase_add_test(tc, test_element_messages);
+  tcase_add_test(tc, test_link_part);
   tcase_add_test(tc, test_camera_watchdog);
   suite_add_tcase(s, tc);
   return s;

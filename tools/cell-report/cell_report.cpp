@@ -696,6 +696,10 @@ std::string FormatLatencyReport(const LatencyReport& r) {
                 "%zu answered)\n",
                 r.frames, r.pairs, r.answer_ms.n);
   o << buf;
+  if (r.pairs == 0) {  // an operator station of the remote set-up: the filter is on the gateway
+    o << "  no pair reached a filtered state in this pipeline: no exposure-to-answer figures\n";
+    return o.str();
+  }
   std::snprintf(buf, sizeof buf, "  sustained rate: %.2f filtered states (pairs) per second\n",
                 r.states_per_s);
   o << buf;

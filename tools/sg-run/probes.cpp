@@ -76,7 +76,15 @@ void InstallCounters(GstBin* bin, StatusBoard* board) {
     }
     gst_object_unref(as);
   }
-  if (board->cams.empty()) {  // no tracker: count what each source makes
+  if (GstElement* link = FindByFactory(bin, "poselinksrc")) {  // a gateway: the link is its input
+    if (GstPad* p = gst_element_get_static_pad(link, "src")) {
+      CountBuffers(p, &board->link);
+      board->have_link = true;
+      gst_object_unref(p);
+    }
+    gst_object_unref(link);
+  }
+  if (board->cams.empty() && !board->have_link) {  // no tracker: count what each source makes
     for (GstElement* e : AllElements(bin)) {
       if (!GST_IS_BIN(e) && e->numsinkpads == 0 && e->numsrcpads > 0 &&
           GST_OBJECT_FLAG_IS_SET(e, GST_ELEMENT_FLAG_SOURCE)) {

@@ -112,6 +112,23 @@ std::string StatusBoard::RobotPart(std::map<std::string, std::string>* stats) {
   return out;
 }
 
+// poselinksrc's latest counters: what the link dropped, and what SRTP refused.
+std::string StatusBoard::LinkPart(std::map<std::string, std::string>* stats) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const GstStructure* s = Latest("poselinksrc");
+  if (!s) return "";
+  std::string out;
+  char buf[96];
+  for (const char* f : {"lost", "rejected"}) {
+    double v;
+    if (!NumField(s, f, &v)) continue;
+    std::snprintf(buf, sizeof buf, ", %.0f %s", v, f);
+    out += buf;
+    if (stats) (*stats)[std::string("link_") + f] = std::to_string(static_cast<uint64_t>(v));
+  }
+  return out;
+}
+
 std::string StatusBoard::Line(double elapsed_s, double dt, const RecordingStatus& rec,
                               std::map<std::string, std::string>* stats) {
   std::string line;
@@ -132,6 +149,11 @@ std::string StatusBoard::Line(double elapsed_s, double dt, const RecordingStatus
       if (stats) (*stats)["frames_" + c->label] = std::to_string(c->n.load());
     }
     line += " fps";
+  }
+  if (have_link) {
+    std::snprintf(buf, sizeof buf, " link %.1f poses/s", rate(link));
+    line += buf + LinkPart(stats);
+    if (stats) (*stats)["link_poses"] = std::to_string(link.n.load());
   }
   if (have_pairs) {
     std::snprintf(buf, sizeof buf, " | pairs %.1f/s (%llu)", rate(pairs),

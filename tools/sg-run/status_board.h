@@ -45,8 +45,9 @@ class StatusBoard {
   // Counters (probes increment n; the have_* flags say the element is in the pipeline).
   std::vector<std::unique_ptr<Counter>> cams;
   Counter pairs, poses_in, poses_valid, states;
+  Counter link;                                  // poses out of a poselinksrc (the gateway's input)
   Counter invalid_reason[kMarkerPoseFlagCount];  // per MarkerPoseFlags bit
-  bool have_pairs = false, have_poses = false, have_states = false;
+  bool have_pairs = false, have_poses = false, have_states = false, have_link = false;
   Counter rec_in, rec_out;
 
   // An element message (bus thread): kept as that element's latest; arucostereo-stats also
@@ -73,6 +74,7 @@ class StatusBoard {
  private:
   std::string DetectorPart(std::map<std::string, std::string>* stats);
   std::string RobotPart(std::map<std::string, std::string>* stats);
+  std::string LinkPart(std::map<std::string, std::string>* stats);
   // The message of the last element (by name) whose message name starts with PREFIX (mutex_ held).
   const GstStructure* Latest(const char* prefix) const;
 

@@ -1,0 +1,52 @@
+# Sourced by the demos (virtual-cell-demo.sh, remote-demo.sh), inside the namespace where
+# krc4-sim starts: when to engage the robot so that every run engages at the same instant of the
+# rig's trajectory, whenever the pipeline happened to come up.
+#
+#   engage_cycle TRUTH_CSV "AT_NS:LABEL ..." MIN_CYCLES
+# prints "CYCLE LABEL NOW_MS": the krc4-sim cycle (4 ms) of the first choice at least MIN_CYCLES
+# away, its label (trajectory time, s) and the trajectory time now (ms); or says why not on
+# stderr and returns 1. The trajectory clock: the first ground-truth row's exposure (t_ns,
+# CLOCK_REALTIME) minus its trajectory time (t_traj_ns, column 14).
+engage_cycle() {
+  local truth=$1 choices=$2 min=$3 row epoch now at c
+  IFS=, read -ra row < <(sed -n 2p "$truth")
+  if [ ${#row[@]} -lt 14 ]; then
+    echo "no ground truth yet in $truth: the cameras did not start" >&2
+    return 1
+  fi
+  epoch=$(( row[0] - row[13] ))
+  now=$(( $(date +%s%N) - epoch ))
+  for at in $choices; do
+    c=$(( (${at%%:*} - now) / 4000000 ))
+    if [ $c -ge "$min" ]; then
+      echo "$c ${at#*:} $(( now / 1000000 ))"
+      return 0
+    fi
+  done
+  echo "the pipeline came up too late (trajectory time $(( now / 1000000 )) ms; engage choices: $choices)" >&2
+  return 1
+}
+
+# wait_for_udp_port PORT [PID]: until this namespace has a UDP socket bound to PORT (up to 10 s,
+# or until process PID ends).
+wait_for_udp_port() {
+  local hex i
+  hex=$(printf ':%04X ' "$1")
+  for i in $(seq 200); do
+    grep -q "$hex" /proc/net/udp && return 0
+    [ -n "${2:-}" ] && ! kill -0 "$2" 2>/dev/null && return 1
+    sleep 0.05
+  done
+  return 1
+}
+
+# wait_for_line FILE TEXT [PID]: until FILE has a line with TEXT (up to 10 s, or until PID ends).
+wait_for_line() {
+  local i
+  for i in $(seq 200); do
+    grep -q "$2" "$1" 2>/dev/null && return 0
+    [ -n "${3:-}" ] && ! kill -0 "$3" 2>/dev/null && return 1
+    sleep 0.05
+  done
+  return 1
+}

@@ -1,0 +1,150 @@
+#!/usr/bin/env bash
+# The remote cell demo: the welder's station and the robot cell as two hosts, across an emulated
+# network, secured. Three network namespaces besides the fake rig's cameras:
+#   operator  (fake-rig's client namespace, 198.51.100.17): cameras -> tracker -> poselinksink
+#             (pipelines/operator.pipeline), netsim in the link as WAN says;
+#   cell      (sgremote-cell, 198.51.100.18 towards the operator, 203.0.113.1 towards the
+#             controller): poselinksrc -> posefilter -> rsisink (pipelines/gateway.pipeline),
+#             and the clock the operator follows;
+#   controller (sgremote-ctl, 203.0.113.2): krc4-sim, and an attacker without the key sending
+#             forged pose packets to the gateway (scripts/forge-packets.py).
+# The scene, the engage instant and the hidden marker are the virtual cell demo's
+# (scripts/virtual-cell-demo.sh), so the figures compare. Then its summary (cell-report, from the
+# operator's poses and the robot's log) and the link's: poses lost and bridged, late answers,
+# forged packets dropped, the clock error.
+#
+#   bash scripts/remote-demo.sh                  # WAN=wan, results in /tmp/sensorguide-remote
+#   WAN=lan OUT=/some/dir bash scripts/remote-demo.sh
+#   WAN=metro DEMO_SECONDS=30 bash scripts/remote-demo.sh   # 30 s engaged
+#
+# WAN: off, lan, metro, wan (lib/link/link_profile.h). Needs root (network namespaces).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+BUILD=${BUILD:-$ROOT/build}
+OUT=${OUT:-/tmp/sensorguide-remote}
+WAN=${WAN:-wan}
+DEMO_SECONDS=${DEMO_SECONDS:-17}
+case "$WAN" in off | lan | metro | wan) ;; *)
+  echo "remote-demo: WAN=$WAN: use off, lan, metro or wan" >&2
+  exit 2
+  ;;
+esac
+if [ "$(id -u)" != 0 ]; then
+  echo "remote-demo: needs root: the operator, the cell and the controller each get a network namespace" >&2
+  exit 2
+fi
+# As in the virtual cell demo (which says why): the figure-eight, engaged at its centre crossing,
+# the marker hidden for 1 s.
+TRAJECTORY=figure8:period=7,ax=120,ay=70,az=30,rot=15
+ENGAGE_CHOICES="10.5 17.5"
+HIDE_AT=19.6
+to_ns() { awk -v s="$1" 'BEGIN { printf "%.0f", s * 1e9 }'; }
+ENGAGE_LIST=$(for e in $ENGAGE_CHOICES; do printf '%s:%s ' "$(to_ns "$e")" "$e"; done)
+
+if [ ! -x "$BUILD/tools/sg-run/sg-run" ] || [ ! -x "$BUILD/tools/krc4-sim/krc4-sim" ]; then
+  [ -d "$BUILD" ] || meson setup "$BUILD"
+  ninja -C "$BUILD" -j2
+fi
+export GST_PLUGIN_PATH=$BUILD/plugins
+export GST_REGISTRY=$BUILD/demo-registry.bin
+rm -rf "$OUT"
+mkdir -p "$OUT/gateway"
+# The link's key: made here for the demo; on real hosts, once, copied to both (docs/remote.md).
+(umask 077 && head -c 30 /dev/urandom | od -An -tx1 -v | tr -d ' \n' > "$OUT/link.key")
+KRC4_CPU= GW_CPU= RIG_CPU=
+if [ "$(nproc)" -ge 2 ]; then
+  KRC4_CPU="--cpu 0"
+  GW_CPU="cpu-affinity=0"
+  RIG_CPU="--cpu $(( $(nproc) - 1 ))"
+fi
+
+cat > "$OUT/hosts.sh" <<INNER
+set -u
+cd "$ROOT"
+. scripts/lib/engage.sh
+SG="$BUILD/tools/sg-run/sg-run"
+CELL=sgremote-cell CTL=sgremote-ctl
+pids=()
+cleanup() {
+  for p in "\${pids[@]}"; do kill -INT \$p 2>/dev/null; done
+  for p in "\${pids[@]}"; do wait \$p 2>/dev/null; done
+  ip netns del \$CELL 2>/dev/null; ip netns del \$CTL 2>/dev/null
+}
+trap cleanup EXIT
+ip netns del \$CELL 2>/dev/null; ip netns del \$CTL 2>/dev/null
+# operator <-> cell, cell <-> controller
+ip netns add \$CELL && ip netns add \$CTL
+ip link add op-cell type veth peer name cell-op netns \$CELL
+ip addr add 198.51.100.17/30 dev op-cell && ip link set op-cell up
+ip -n \$CELL addr add 198.51.100.18/30 dev cell-op && ip -n \$CELL link set cell-op up
+ip -n \$CELL link set lo up
+ip -n \$CELL link add cell-ctl type veth peer name ctl-cell netns \$CTL
+ip -n \$CELL addr add 203.0.113.1/30 dev cell-ctl && ip -n \$CELL link set cell-ctl up
+ip -n \$CTL addr add 203.0.113.2/30 dev ctl-cell && ip -n \$CTL link set ctl-cell up
+ip -n \$CTL link set lo up
+
+# The gateway first: the operator follows its clock.
+ip netns exec \$CELL "\$SG" --stats "$OUT/gateway/stats.txt" --duration 120 pipelines/gateway.pipeline \\
+    KEY="$OUT/link.key" OUT="$OUT/gateway" RSI_ADDRESS=203.0.113.1 CONTROLLER=203.0.113.2 \\
+    REGISTRATION=data/virtual-cell/registration.yml \\
+    RSI_OPTIONS="cycle-log=$OUT/cycles.csv $GW_CPU" ${GATEWAY_VARS:-} > "$OUT/gateway.log" 2>&1 &
+gw=\$!; pids+=(\$gw)
+ip netns exec \$CELL bash -c ". scripts/lib/engage.sh; wait_for_udp_port 49152" ||
+  { echo "the gateway did not start: see $OUT/gateway.log" > "$OUT/krc4-sim.log"; echo 1 > "$OUT/krc4-sim.rc"; exit 1; }
+"\$SG" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" --duration 120 \\
+    pipelines/operator.pipeline CELL_HOST=198.51.100.18 KEY="$OUT/link.key" OUT="$OUT" \\
+    LINK_EMULATION=$WAN > "$OUT/operator.log" 2>&1 &
+op=\$!; pids+=(\$op)
+wait_for_line "$OUT/operator.log" '] cam' \$op
+if ! e=\$(engage_cycle "$OUT/truth.csv" "$ENGAGE_LIST" 500 2>"$OUT/krc4-sim.log"); then
+  echo 1 > "$OUT/krc4-sim.rc"
+  exit 1
+fi
+read -r engage engage_at now_ms <<<"\$e"
+seconds=\$(( (engage * 4 + $DEMO_SECONDS * 1000 + 999) / 1000 ))
+echo "engaged at trajectory time \$engage_at s (krc4-sim cycle \$engage; it started at trajectory time \$now_ms ms)" > "$OUT/engage.txt"
+ip netns exec \$CTL python3 scripts/forge-packets.py 203.0.113.1 5004 --rate 100 \\
+    --seconds \$seconds > "$OUT/forger.log" 2>&1 &
+pids+=(\$!)
+ip netns exec \$CTL "$BUILD/tools/krc4-sim/krc4-sim" --config rsi/sensorguide.xml \\
+    --sensor 203.0.113.1:49152 --seconds \$seconds --engage-at-cycle \$engage \\
+    --csv "$OUT/robot.csv" --summary "$OUT/robot.txt" $KRC4_CPU > "$OUT/krc4-sim.log" 2>&1
+echo \$? > "$OUT/krc4-sim.rc"
+wait \${pids[2]} 2>/dev/null
+kill -INT \$op; wait \$op; echo \$? > "$OUT/operator.rc"
+kill -INT \$gw; wait \$gw; echo \$? > "$OUT/gateway.rc"
+pids=()
+INNER
+
+echo "remote cell demo: link profile $WAN; operator (cameras, tracker) -> cell gateway (filter, rsisink) <-> KRC4 emulator, each its own host; files in $OUT"
+"$BUILD/tools/fake-rig/fake-rig" $RIG_CPU --quiet --truth "$OUT/truth.csv" --hide "$HIDE_AT:1" \
+    --trajectory "$TRAJECTORY" -- bash "$OUT/hosts.sh" 2> "$OUT/fake-rig.log" || true
+
+echo
+tail -n 1 "$OUT/operator.log" || true
+tail -n 1 "$OUT/gateway.log" || true
+cat "$OUT/engage.txt" 2>/dev/null || true
+sed -n '/^krc4-sim:/,$p' "$OUT/krc4-sim.log" || true
+echo
+CYCLE_LOG=()
+[ -s "$OUT/cycles.csv" ] && CYCLE_LOG=(--cycle-log "$OUT/cycles.csv")
+"$BUILD/tools/cell-report/cell-report" --truth "$OUT/truth.csv" --poses "$OUT/poses.csv" \
+    --robot "$OUT/robot.csv" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \
+    "${CYCLE_LOG[@]}" --registration data/virtual-cell/registration.yml --png "$OUT/demo.png" || true
+# The link, from both ends' stats.
+stat() { sed -n "s/^$2=//p" "$1" | head -n 1; }
+G=$OUT/gateway/stats.txt O=$OUT/stats.txt
+sent=$(stat "$O" 'poselinksink-stats\.sent')
+echo " the link ($WAN):"
+printf '  %-37s%s\n' "poses sent / received" "${sent:-?} / $(stat "$G" 'poselinksrc-stats\.poses')"
+printf '  %-37s%s\n' "lost / dropped out of order" "$(stat "$G" 'poselinksrc-stats\.lost') / $(stat "$G" 'poselinksrc-stats\.out-of-order') (the filter bridges each gap; halts above)"
+printf '  %-37s%s\n' "late RSI answers (gateway)" "$(stat "$G" 'rsisink-stats\.late')"
+printf '  %-37s%s\n' "forged packets dropped" "$(stat "$G" 'poselinksrc-stats\.rejected') of $(sed -n 's/.*: \([0-9]*\) forged.*/\1/p' "$OUT/forger.log") sent by the attacker (0 reached the filter)"
+printf '  %-37s%s\n' "clock error (operator vs gateway)" "max $(awk -v n="$(stat "$O" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { printf "%.3f", n / 1e6 }') ms; round trip $(awk -v n="$(stat "$O" 'gst-netclock-statistics\.rtt-average')" 'BEGIN { printf "%.3f", n / 1e6 }') ms"
+echo "plot: $OUT/demo.png"
+rc=0
+for p in krc4-sim operator gateway; do
+  [ "$(cat "$OUT/$p.rc" 2>/dev/null)" = 0 ] || { echo "$p ended with status $(cat "$OUT/$p.rc" 2>/dev/null || echo '?'): see $OUT/$p.log"; rc=1; }
+done
+exit $rc
