@@ -9,7 +9,13 @@
 #   controller (sgremote-ctl, 203.0.113.2): krc4-sim, and an attacker without the key sending
 #             forged pose packets to the gateway (scripts/forge-packets.py).
 # The scene, the engage instant and the hidden marker are the virtual cell demo's
-# (scripts/virtual-cell-demo.sh), so the figures compare. Then its summary (cell-report, from the
+# (scripts/virtual-cell-demo.sh), so the figures compare. Besides, the link between the operator
+# and the cell is cut for 1 s, 0.8 s after engage: the robot halts smoothly and holds, and follows
+# again only after the controller's engage input goes down and up again, 7.3 s after the cut,
+# never by itself when the link comes back. The cut comes as the hand slows down (76 mm/s) and
+# the robot runs on for ~0.3 s on the prediction before it halts; 7 s is the figure-eight's
+# period: at the re-engage the hand is back where the robot stopped, so the re-anchored robot
+# keeps the virtual cell demo's margin inside rsisink's box. Then its summary (cell-report, from the
 # operator's poses and the robot's log) and the link's: poses lost and bridged, late answers,
 # forged packets dropped, the clock error.
 #
@@ -41,6 +47,9 @@ ENGAGE_CHOICES="10.5 17.5"
 HIDE_AT=19.6
 to_ns() { awk -v s="$1" 'BEGIN { printf "%.0f", s * 1e9 }'; }
 ENGAGE_LIST=$(for e in $ENGAGE_CHOICES; do printf '%s:%s ' "$(to_ns "$e")" "$e"; done)
+# The link cut (trajectory time, s) for each engage choice; the re-engage 7.3 s later.
+declare -A CUT_AT=([10.5]=11.3 [17.5]=18.3)
+REENGAGE_AFTER=7.3
 
 if [ ! -x "$BUILD/tools/sg-run/sg-run" ] || [ ! -x "$BUILD/tools/krc4-sim/krc4-sim" ]; then
   [ -d "$BUILD" ] || meson setup "$BUILD"
@@ -104,14 +113,24 @@ fi
 read -r engage engage_at now_ms <<<"\$e"
 seconds=\$(( (engage * 4 + $DEMO_SECONDS * 1000 + 999) / 1000 ))
 echo "engaged at trajectory time \$engage_at s (krc4-sim cycle \$engage; it started at trajectory time \$now_ms ms)" > "$OUT/engage.txt"
+# The link cut (both directions: poses and clock), and the controller's engage input down and up
+# again after it.
+case \$engage_at in 10.5) cut_at=${CUT_AT[10.5]} ;; *) cut_at=${CUT_AT[17.5]} ;; esac
+echo "\$(awk -v c=\$cut_at -v e=\$engage_at 'BEGIN { print c - e, c + $REENGAGE_AFTER - e }')" > "$OUT/outage.txt"
+( sleep \$(awk -v c=\$cut_at -v n=\$now_ms 'BEGIN { printf "%.3f", c - n / 1000 }')
+  ip link set op-cell down; sleep 1; ip link set op-cell up ) &
+pids+=(\$!)
+down=\$(awk -v c=\$cut_at -v n=\$now_ms 'BEGIN { printf "%d", ((c + $REENGAGE_AFTER - 0.5) * 1000 - n) / 4 }')
+up=\$(awk -v c=\$cut_at -v n=\$now_ms 'BEGIN { printf "%d", ((c + $REENGAGE_AFTER) * 1000 - n) / 4 }')
 ip netns exec \$CTL python3 scripts/forge-packets.py 203.0.113.1 5004 --rate 100 \\
     --seconds \$seconds > "$OUT/forger.log" 2>&1 &
 pids+=(\$!)
 ip netns exec \$CTL "$BUILD/tools/krc4-sim/krc4-sim" --config rsi/sensorguide.xml \\
     --sensor 203.0.113.1:49152 --seconds \$seconds --engage-at-cycle \$engage \\
+    --disengage-at-cycle \$down --engage-at-cycle \$up \\
     --csv "$OUT/robot.csv" --summary "$OUT/robot.txt" $KRC4_CPU > "$OUT/krc4-sim.log" 2>&1
 echo \$? > "$OUT/krc4-sim.rc"
-wait \${pids[2]} 2>/dev/null
+wait \${pids[2]} \${pids[3]} 2>/dev/null
 kill -INT \$op; wait \$op; echo \$? > "$OUT/operator.rc"
 kill -INT \$gw; wait \$gw; echo \$? > "$OUT/gateway.rc"
 pids=()
@@ -140,7 +159,21 @@ echo " the link ($WAN):"
 printf '  %-37s%s\n' "poses sent / received" "${sent:-?} / $(stat "$G" 'poselinksrc-stats\.poses')"
 printf '  %-37s%s\n' "lost / dropped out of order" "$(stat "$G" 'poselinksrc-stats\.lost') / $(stat "$G" 'poselinksrc-stats\.out-of-order') (the filter bridges each gap; halts above)"
 printf '  %-37s%s\n' "late RSI answers (gateway)" "$(stat "$G" 'rsisink-stats\.late')"
-printf '  %-37s%s\n' "forged packets dropped" "$(stat "$G" 'poselinksrc-stats\.rejected') of $(sed -n 's/.*: \([0-9]*\) forged.*/\1/p' "$OUT/forger.log") sent by the attacker (0 reached the filter)"
+rejected=$(stat "$G" 'poselinksrc-stats\.rejected') forged=$(sed -n 's/.*: \([0-9]*\) forged.*/\1/p' "$OUT/forger.log")
+if [ -n "$rejected" ] && [ -n "$forged" ] && [ "$rejected" -ge "$forged" ]; then
+  printf '  %-37s%s\n' "forged packets dropped" "$forged of $forged sent by the attacker (0 reached the filter)"
+  printf '  %-37s%s\n' "  also rejected" "$(( rejected - forged )) duplicates the network made (SRTP's replay check)"
+else
+  printf '  %-37s%s\n' "forged packets dropped" "${rejected:-?} rejected; the attacker sent ${forged:-?}"
+fi
+read -r cut_rel re_rel < "$OUT/outage.txt" 2>/dev/null || cut_rel=? re_rel=?
+printf '  %-37s%s\n' "link outages" "$(stat "$G" 'poselinksrc-stats\.outages') (cut for 1 s at $cut_rel s after engage, re-engaged at $re_rel s)"
+# Cycles that followed between the end of the cut and the re-engage: must be none.
+awk -F, -v cut="$cut_rel" -v re="$re_rel" '
+  NR > 1 && $3 != "disengaged" && !t0 { t0 = $2 }
+  NR > 1 && t0 { s = ($2 - t0) / 1e9; if (s >= cut + 1 && s < re - 0.5 && $3 == "tracking") n++ }
+  END { printf "  %-37s%d cycles (none: the link alone never re-engages)\n", "followed before the re-engage", n }' \
+  "$OUT/cycles.csv" 2>/dev/null || true
 printf '  %-37s%s\n' "clock error (operator vs gateway)" "max $(awk -v n="$(stat "$O" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { printf "%.3f", n / 1e6 }') ms; round trip $(awk -v n="$(stat "$O" 'gst-netclock-statistics\.rtt-average')" 'BEGIN { printf "%.3f", n / 1e6 }') ms"
 echo "plot: $OUT/demo.png"
 rc=0

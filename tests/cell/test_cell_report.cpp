@@ -43,9 +43,11 @@ struct Run {
 // The robot follows the hand `lag_ms` late with a different offset in each segment. With
 // `missing_frame`, instant 1 has no truth row and no pose (no camera fired), as the fake rig
 // writes it when both cameras skip an instant.
-// With `reanchor_s` >= 0 the robot also halts for 40 ms there (cycle log "halted") and goes on
-// with yet another offset, as rsisink does after a stale pose.
-Run MakeRun(double lag_ms, bool with_latency, bool missing_frame = false, double reanchor_s = -1) {
+// With `reanchor_s` >= 0 the robot also holds still for `hold_s` before it (cycle log "halted";
+// with `outage`, its second half "disengaged", as after a link outage until a fresh engage) and
+// goes on with yet another offset, as rsisink does when it re-anchors.
+Run MakeRun(double lag_ms, bool with_latency, bool missing_frame = false, double reanchor_s = -1,
+            double hold_s = 0.04, bool outage = false) {
   Run run;
   run.dir = SgTempDir();
   sg::CellRunFiles& f = run.files;
@@ -87,11 +89,15 @@ Run MakeRun(double lag_ms, bool with_latency, bool missing_frame = false, double
     const int64_t mono = kMono0 + c * 4 * kMs;
     const bool hidden = t >= kHide0 && t < kHide1;
     Eigen::Vector3d offset = t < kHide1 ? Eigen::Vector3d(1, 2, 3) : Eigen::Vector3d(-7, 5, 0);
-    const bool halted = reanchor_s >= 0 && t >= reanchor_s - 0.04 && t < reanchor_s - 1e-9;
+    const bool holding = reanchor_s >= 0 && t >= reanchor_s - hold_s && t < reanchor_s - 1e-9;
+    const char* state = !holding                                        ? "tracking"
+                        : outage && t >= reanchor_s - hold_s / 2 - 1e-9 ? "disengaged"
+                                                                        : "halted";
     if (reanchor_s >= 0 && t >= reanchor_s - 1e-9) offset += Eigen::Vector3d(30, -20, 10);
     Eigen::Vector3d p = start;
     if (t >= kEngage)
-      p = hidden ? held : Eigen::Vector3d(reg.rotation * Hand(t - lag_ms / 1000)) + offset;
+      p = hidden || holding ? held
+                            : Eigen::Vector3d(reg.rotation * Hand(t - lag_ms / 1000)) + offset;
     held = p;
     robot.Write(Row(uint64_t(c) * 4 * kMs, true, p), {std::to_string(c), std::to_string(mono / kMs),
                                                       "ok", "150", t >= kEngage ? "1" : "0"});
@@ -99,8 +105,7 @@ Run MakeRun(double lag_ms, bool with_latency, bool missing_frame = false, double
     if (t >= 2.0 && t < 2.2 - 1e-9) limits = sg::kLimitBox;
     if (c == 1250) limits = sg::kLimitSpeed | sg::kLimitAccel;  // 5.0 s: after the window
     if (t >= 2.5 && t < 2.6 - 1e-9) limits = sg::kLimitAccel | sg::kLimitJerk;  // profile only
-    cycles << mono / kMs << "," << mono << "," << (halted ? "halted" : "tracking") << "," << limits
-           << ",0,0,0,0,0,0\n";
+    cycles << mono / kMs << "," << mono << "," << state << "," << limits << ",0,0,0,0,0,0\n";
   }
   return run;
 }
@@ -157,6 +162,15 @@ GST_START_TEST(test_following_error_at_zero_and_best_lag) {
   ck_assert_uint_eq(h.reanchors_visible, 1);
   ck_assert_msg(h.follow_zero_mm.max < 0.05, "zero-lag max %.3f mm after a re-anchor",
                 h.follow_zero_mm.max);
+  // A link outage at 2 s: halted, then disengaged until a fresh engage 0.6 s later; the robot
+  // held still meanwhile while the hand went on. One hold, one segment, one halt in view; the
+  // held span is not following (counted, it read as tens of mm).
+  const sg::CellReport o = sg::AnalyseCellRun(MakeRun(0, true, false, 2.6, 0.6, true).files);
+  ck_assert_uint_eq(o.reanchors.size(), 1);
+  ck_assert_uint_eq(o.holds.size(), 1);
+  ck_assert_uint_eq(o.reanchors_visible, 1);
+  ck_assert_msg(o.follow_zero_mm.max < 0.05, "zero-lag max %.3f mm around an outage",
+                o.follow_zero_mm.max);
 }
 GST_END_TEST;
 

@@ -123,6 +123,8 @@ bool Counted(const CellReport& r, int64_t t) {
   if (r.engage_ns < 0 || t < r.engage_ns + 500000000 || InHidden(r, t, 1500000000)) return false;
   for (int64_t a : r.reanchors)
     if (t >= a && t < a + 500000000) return false;
+  for (const auto& h : r.holds)
+    if (t >= h.first && t < h.second + 500000000) return false;
   return true;
 }
 
@@ -338,21 +340,27 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
         r.hold_speed_mm_s =
             std::max(r.hold_speed_mm_s, (b->p - a->p).norm() / ((b->t_ns - a->t_ns) / 1e9));
     }
-    // rsisink's cycle log, read once: the limits of each cycle, and the returns to tracking
-    // after a halt (re-anchors) while engaged.
+    // rsisink's cycle log, read once: the limits of each cycle, the spans the robot held after
+    // engage and its returns to tracking (re-anchors), the halts while the marker showed.
     std::vector<std::pair<int64_t, uint32_t>> cycle_limits;  // mono ns, sg::LimitFlags
     if (!f.cycle_log.empty()) {
       std::string prev;
-      ForEachCsvRow(
-          f.cycle_log, {"ipoc", "limits", "state"}, [&](const std::vector<std::string>& v) {
-            const int64_t t = ToInt(v[0], f.cycle_log + " ipoc") * 1000000;
-            cycle_limits.push_back({t, uint32_t(ToInt(v[1], f.cycle_log + " limits"))});
-            if (r.engage_ns >= 0 && v[2] == "tracking" && prev == "halted" && t > r.engage_ns) {
-              r.reanchors.push_back(t);
-              r.reanchors_visible += !InHidden(r, t, 500000000);
-            }
-            prev = v[2];
-          });
+      int64_t left_tracking = -1;
+      ForEachCsvRow(f.cycle_log, {"ipoc", "limits", "state"},
+                    [&](const std::vector<std::string>& v) {
+                      const int64_t t = ToInt(v[0], f.cycle_log + " ipoc") * 1000000;
+                      cycle_limits.push_back({t, uint32_t(ToInt(v[1], f.cycle_log + " limits"))});
+                      const bool engaged = r.engage_ns >= 0 && t > r.engage_ns;
+                      if (engaged && prev == "tracking" && v[2] != "tracking") left_tracking = t;
+                      if (engaged && v[2] == "halted" && prev != "halted")
+                        r.reanchors_visible += !InHidden(r, t, 500000000);
+                      if (engaged && v[2] == "tracking" && left_tracking >= 0) {
+                        r.reanchors.push_back(t);
+                        r.holds.push_back({left_tracking, t});
+                        left_tracking = -1;
+                      }
+                      prev = v[2];
+                    });
     }
     auto counts = [&](int64_t t) { return Counted(r, t); };
     if (r.engage_ns < 0) {

@@ -44,10 +44,15 @@ struct CellReport {
   // Ground truth.
   size_t truth_rows = 0;
   std::vector<std::pair<int64_t, int64_t>> hidden;  // [start, end) mono ns, marker hidden
-  // Returns to tracking after a halt while engaged (rsisink's cycle log), mono ns: the robot
-  // re-anchored there, so the following error is taken per segment between them; those
-  // outside hidden windows were halts on a stale pose while the marker showed.
+  // Returns to tracking after engage from any other state (rsisink's cycle log: a halt on a
+  // stale pose, or a disengage and a fresh engage), mono ns: the robot re-anchored there, so the
+  // following error is taken per segment between them.
   std::vector<int64_t> reanchors;
+  // The spans [left tracking, back to tracking) after engage: the robot held (halted or
+  // disengaged); they and the 500 ms after each are not counted as following.
+  std::vector<std::pair<int64_t, int64_t>> holds;
+  // Halts on a stale pose (entries into "halted") outside hidden windows: while the marker
+  // showed (a link outage, a tracker that stalled).
   size_t reanchors_visible = 0;
   // Pose accuracy (valid triangulated poses against the truth of their exposure).
   size_t poses = 0, poses_valid = 0;
