@@ -25,6 +25,11 @@ if aravis_dep.found()
   # Not parallel: it shares the two cores with the rig it starts; the cameras need them.
   test('test_closed_loop', test_closed_loop, env: test_env, suite: 'cell', timeout: 900,
     is_parallel: false)
+  # scripts/remote-demo.sh (three namespaces, the fake rig, wan): not parallel either.
+  test_remote = executable('test_remote', 'test_remote.cpp', include_directories: test_inc,
+    dependencies: test_deps + [cell_report_dep])
+  test('test_remote', test_remote, env: test_env, suite: 'cell', timeout: 400,
+    is_parallel: false)
 endif
 test_latency_report = executable('test_latency_report', 'test_latency_report.cpp',
   include_directories: test_inc, dependencies: test_deps + [cell_report_dep])
