@@ -8,7 +8,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=$(bash "$root/scripts/build.sh")
 expected=(
-  "fuzz_telegram fuzz_rsi_config fuzz_yaml fuzz_wire fuzz_pipeline_file|clang++-14 with libFuzzer (apt-get install clang-14 libclang-rt-14-dev)"
+  "fuzz_telegram fuzz_rsi_config fuzz_yaml fuzz_wire fuzz_pose_rtp fuzz_pipeline_file|clang++-14 with libFuzzer (apt-get install clang-14 libclang-rt-14-dev)"
   "test_fake_rig test_closed_loop test_remote|aravis 0.8 (apt-get install libaravis-dev aravis-tools)"
 )
 listed=$(meson test -C "$build" --list 2>/dev/null)

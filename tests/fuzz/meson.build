@@ -27,7 +27,7 @@ if not fuzz_opt.disabled()
     fuzz_headers = files('fuzz_check.h', '../../lib/rsi/rsi_config.h', '../../lib/rsi/telegram.h',
       '../../lib/geometry/calibration.h', '../../lib/geometry/body.h',
       '../../lib/geometry/yaml_io.h', '../../lib/robot/registration.h',
-      '../../lib/core/kuka_rotation.h', '../../lib/core/wire.h',
+      '../../lib/core/kuka_rotation.h', '../../lib/core/wire.h', '../../lib/link/pose_rtp.h',
       '../../tools/sg-run/pipeline_file.h')
     # name: [sources (besides fuzz_NAME.cpp), libraries, seeds folder, dictionary]
     fuzz_specs = {
@@ -38,6 +38,8 @@ if not fuzz_opt.disabled()
                      '../../lib/core/kuka_rotation.cpp'),
                ['-lopencv_aruco', '-lopencv_core'], 'yaml', 'yaml.dict'],
       'wire': [files('../../lib/core/wire.cpp'), [], 'wire', ''],
+      'pose_rtp': [files('../../lib/link/pose_rtp.cpp', '../../lib/core/wire.cpp'), [], 'pose_rtp',
+                   ''],
       'pipeline_file': [files('../../tools/sg-run/pipeline_file.cpp'), [], 'pipeline_file',
                         'pipeline_file.dict'],
     }
