@@ -96,14 +96,16 @@ ip -n \$CTL link set lo up
 # The gateway first: the operator follows its clock.
 ip netns exec \$CELL "\$SG" --stats "$OUT/gateway/stats.txt" --duration 120 pipelines/gateway.pipeline \\
     KEY="$OUT/link.key" OUT="$OUT/gateway" RSI_ADDRESS=203.0.113.1 CONTROLLER=203.0.113.2 \\
-    REGISTRATION=data/virtual-cell/registration.yml \\
+    REGISTRATION=data/virtual-cell/registration.yml LINK_EMULATION=$WAN \\
     RSI_OPTIONS="cycle-log=$OUT/cycles.csv $GW_CPU" ${GATEWAY_VARS:-} > "$OUT/gateway.log" 2>&1 &
 gw=\$!; pids+=(\$gw)
 ip netns exec \$CELL bash -c ". scripts/lib/engage.sh; wait_for_udp_port 49152" ||
   { echo "the gateway did not start: see $OUT/gateway.log" > "$OUT/krc4-sim.log"; echo 1 > "$OUT/krc4-sim.rc"; exit 1; }
 "\$SG" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" --duration 120 \\
     pipelines/operator.pipeline CELL_HOST=198.51.100.18 KEY="$OUT/link.key" OUT="$OUT" \\
-    LINK_EMULATION=$WAN > "$OUT/operator.log" 2>&1 &
+    LINK_EMULATION=$WAN PICTURE_SINK="videorate ! video/x-raw,framerate=1/1 ! videoconvert
+      ! pngenc snapshot=false ! multifilesink location=$OUT/picture-%05d.png" \\
+    > "$OUT/operator.log" 2>&1 &
 op=\$!; pids+=(\$op)
 wait_for_line "$OUT/operator.log" '] cam' \$op
 if ! e=\$(engage_cycle "$OUT/truth.csv" "$ENGAGE_LIST" 500 2>"$OUT/krc4-sim.log"); then
@@ -174,6 +176,8 @@ awk -F, -v cut="$cut_rel" -v re="$re_rel" '
   NR > 1 && t0 { s = ($2 - t0) / 1e9; if (s >= cut + 1 && s < re - 0.5 && $3 == "tracking") n++ }
   END { printf "  %-37s%d cycles (none: the link alone never re-engages)\n", "followed before the re-engage", n }' \
   "$OUT/cycles.csv" 2>/dev/null || true
+ms() { awk -v v="$1" 'BEGIN { if (v == "") print "?"; else printf "%.1f", v }'; }
+printf '  %-37s%s\n' "the cell's picture at the station" "$(stat "$O" 'timecodelatency-stats\.frames') frames 640x360 VP8, glass-to-glass p50 $(ms "$(stat "$O" 'timecodelatency-stats\.latency-p50-ms')"), p95 $(ms "$(stat "$O" 'timecodelatency-stats\.latency-p95-ms')"), max $(ms "$(stat "$O" 'timecodelatency-stats\.latency-max-ms')") ms ($(stat "$O" 'timecodelatency-stats\.unreadable') unreadable); last: $(ls "$OUT"/picture-*.png 2>/dev/null | tail -n 1)"
 printf '  %-37s%s\n' "clock error (operator vs gateway)" "max $(awk -v n="$(stat "$O" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { printf "%.3f", n / 1e6 }') ms; round trip $(awk -v n="$(stat "$O" 'gst-netclock-statistics\.rtt-average')" 'BEGIN { printf "%.3f", n / 1e6 }') ms"
 echo "plot: $OUT/demo.png"
 rc=0

@@ -12,6 +12,10 @@
  * `clock-timeout` for it to synchronise before going to PAUSED. Each pose then carries its
  * exposure instant on the one clock that both hosts share (rtpposepay).
  *
+ * With `video-port`, it also receives the cell's picture (poselinksrc's `video_sink`: VP8 over
+ * SRTP with the same key, a jitter buffer of `video-latency`) and puts it out on the `video_src`
+ * pad, which must then be linked (a decoder, timecodelatency, a display).
+ *
  * `emulation` puts GStreamer's netsim into the link (lib/link/link_profile.h: lan, metro, wan),
  * for tests and demos.
  *
@@ -19,8 +23,9 @@
  * `sent` (poses, count), `clock-synced` (boolean), `clock-offset` (the shared clock minus this
  * host's monotonic clock, ns: between two hosts, their clocks' offset; between network namespaces
  * of one host, the residual error of the synchronisation), `clock-offset-max` (its largest size
- * since start, ns; sampled once a second). The net clock also posts its own
- * `gst-netclock-statistics` messages (rtt, rtt-average, local-clock-offset).
+ * since start, ns; sampled once a second), `send-errors` (packets the network refused, e.g. while
+ * it was down: of each outage only udpsink's first warning is passed on). The net clock also posts
+ * its own `gst-netclock-statistics` messages (rtt, rtt-average, local-clock-offset).
  *
  * Engine: lib/link/key_file.h (the key), lib/link/link_profile.h (the emulation); tests:
  * tests/elements/test_poselinksink.cpp, and with poselinksrc tests/elements/test_poselinksrc.cpp.
@@ -44,6 +49,7 @@
 #include "link/key_file.h"
 #include "link/link_profile.h"
 #include "sgerror.h"
+#include "sgsrtpkeyring.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_pose_link_sink_debug);
 #define GST_CAT_DEFAULT gst_pose_link_sink_debug
@@ -53,6 +59,8 @@ GST_DEBUG_CATEGORY_STATIC(gst_pose_link_sink_debug);
 #define DEFAULT_CLOCK_PORT 5006
 #define DEFAULT_CLOCK_TIMEOUT_MS 10000
 #define DEFAULT_EMULATION "off"
+#define DEFAULT_VIDEO_PORT 0
+#define DEFAULT_VIDEO_LATENCY_MS 20
 
 struct _GstPoseLinkSink {
   GstBin parent;
@@ -60,14 +68,20 @@ struct _GstPoseLinkSink {
   gchar *missing;   // an element that could not be made, NULL = all there
   GstClock *clock;  // the net client clock, from READY while clock-port > 0
   GstClock *local;  // this host's monotonic clock, to measure clock-offset
+  // The cell's picture (video-port > 0): udpsrc -> srtpdec -> rtpbin session 1 -> rtpvp8depay
+  // -> video_src, built at NULL -> READY.
+  GstElement *video_in, *video_dec, *video_depay;
+  SgSrtpKeyring *keyring;
   // properties, under the object lock
   gchar *host, *key_file, *clock_address, *emulation;
-  gint port, clock_port;
-  guint clock_timeout_ms;
+  gint port, clock_port, video_port;
+  guint clock_timeout_ms, video_latency_ms;
   // streaming
   guint64 sent;
   GstClockTime last_post;
-  gint64 max_offset;  // largest |clock-offset| seen once synchronised (ns)
+  gint64 max_offset;        // largest |clock-offset| seen once synchronised (ns)
+  guint64 send_errors;      // udpsink warnings (the network down), under the object lock
+  GstClockTime last_error;  // when the last one came (local clock)
 };
 
 G_DEFINE_TYPE(GstPoseLinkSink, gst_pose_link_sink, GST_TYPE_BIN);
@@ -82,12 +96,17 @@ enum {
   PROP_CLOCK_PORT,
   PROP_CLOCK_TIMEOUT,
   PROP_EMULATION,
+  PROP_VIDEO_PORT,
+  PROP_VIDEO_LATENCY,
 };
 
 static GstStaticPadTemplate sink_template =
     GST_STATIC_PAD_TEMPLATE("sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             GST_STATIC_CAPS("application/x-marker-pose; application/x-pose-state; "
                                             "application/x-aruco-stereo"));
+
+static GstStaticPadTemplate video_template = GST_STATIC_PAD_TEMPLATE(
+    "video_src", GST_PAD_SRC, GST_PAD_SOMETIMES, GST_STATIC_CAPS("video/x-vp8"));
 
 static GstElement *make(GstPoseLinkSink *self, const char *factory, const char *name) {
   GstElement *e = gst_element_factory_make(factory, name);
@@ -112,10 +131,13 @@ static void post_stats(GstPoseLinkSink *self) {
     offset = static_cast<gint64>(shared) - static_cast<gint64>(a / 2 + b / 2);
     if (synced) self->max_offset = MAX(self->max_offset, ABS(offset));
   }
-  GstStructure *s =
-      gst_structure_new("poselinksink-stats", "sent", G_TYPE_UINT64, self->sent, "clock-synced",
-                        G_TYPE_BOOLEAN, synced, "clock-offset", G_TYPE_INT64, offset,
-                        "clock-offset-max", G_TYPE_INT64, self->max_offset, NULL);
+  GST_OBJECT_LOCK(self);
+  const guint64 send_errors = self->send_errors;
+  GST_OBJECT_UNLOCK(self);
+  GstStructure *s = gst_structure_new(
+      "poselinksink-stats", "sent", G_TYPE_UINT64, self->sent, "clock-synced", G_TYPE_BOOLEAN,
+      synced, "clock-offset", G_TYPE_INT64, offset, "clock-offset-max", G_TYPE_INT64,
+      self->max_offset, "send-errors", G_TYPE_UINT64, send_errors, NULL);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
 }
 
@@ -135,6 +157,74 @@ static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *info, gpointer data)
   return GST_PAD_PROBE_OK;
 }
 
+// rtpbin's pad for the cell's picture: the depayloader follows it (a gateway that restarted comes
+// back with a new SSRC).
+static void on_video_pad(GstElement *, GstPad *pad, gpointer data) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
+  if (!g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_1_")) return;
+  GstPad *sink = gst_element_get_static_pad(self->video_depay, "sink");
+  if (GstPad *old = gst_pad_get_peer(sink)) {
+    gst_pad_unlink(old, sink);
+    gst_object_unref(old);
+  }
+  if (gst_pad_link(pad, sink) != GST_PAD_LINK_OK)
+    GST_ELEMENT_WARNING(self, CORE, NEGOTIATION, ("cannot link the cell's picture"),
+                        ("pad %s", GST_PAD_NAME(pad)));
+  gst_object_unref(sink);
+}
+
+// EOS into the picture's path before any picture came: rtpbin has no pad to pass it on, so it
+// goes to the depayloader directly (else the branch below never ends and neither does the
+// pipeline).
+static GstPadProbeReturn on_video_eos(GstPad *, GstPadProbeInfo *info, gpointer data) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
+  if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) != GST_EVENT_EOS) return GST_PAD_PROBE_OK;
+  GstPad *sink = gst_element_get_static_pad(self->video_depay, "sink");
+  if (!gst_pad_is_linked(sink)) {
+    gst_pad_send_event(sink, gst_event_new_stream_start("sensorguide-no-picture"));
+    GstSegment seg;
+    gst_segment_init(&seg, GST_FORMAT_TIME);
+    gst_pad_send_event(sink, gst_event_new_segment(&seg));
+    gst_pad_send_event(sink, gst_event_new_eos());
+  }
+  gst_object_unref(sink);
+  return GST_PAD_PROBE_OK;
+}
+
+// The picture's path, once: built on the first NULL -> READY with video-port > 0.
+static void build_video(GstPoseLinkSink *self, const sg::SrtpKey &key, gint port, guint latency) {
+  if (!self->video_in) {
+    self->video_in = make(self, "udpsrc", "video_in");
+    self->video_dec = make(self, "srtpdec", "video_srtpdec");
+    self->video_depay = make(self, "rtpvp8depay", "video_depay");
+    if (self->missing)
+      throw sg::Error(sg::ErrorCategory::kResource,
+                      std::string("element ") + self->missing + " is missing");
+    self->keyring->Attach(self->video_dec);
+    g_signal_connect(self->rtpbin, "pad-added", G_CALLBACK(on_video_pad), self);
+    GstPad *src = gst_element_get_static_pad(self->video_in, "src");
+    gst_pad_add_probe(src, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_video_eos, self, NULL);
+    gst_object_unref(src);
+    if (!gst_element_link_pads(self->video_in, "src", self->video_dec, "rtp_sink") ||
+        !gst_element_link_pads(self->video_dec, "rtp_src", self->rtpbin, "recv_rtp_sink_1"))
+      throw sg::Error(sg::ErrorCategory::kResource, "cannot build the picture's path");
+    GstPad *target = gst_element_get_static_pad(self->video_depay, "src");
+    GstPad *ghost = gst_ghost_pad_new_from_template(
+        "video_src", target,
+        gst_element_class_get_pad_template(GST_ELEMENT_GET_CLASS(self), "video_src"));
+    gst_object_unref(target);
+    gst_pad_set_active(ghost, TRUE);
+    gst_element_add_pad(GST_ELEMENT(self), ghost);
+  }
+  self->keyring->SetKey(key);
+  GstCaps *caps = gst_caps_from_string(
+      "application/x-srtp, media=(string)video, clock-rate=(int)90000, "
+      "encoding-name=(string)VP8, payload=(int)97");
+  g_object_set(self->video_in, "port", port, "caps", caps, NULL);
+  gst_caps_unref(caps);
+  g_object_set(self->rtpbin, "latency", latency, NULL);
+}
+
 static void configure(GstPoseLinkSink *self) {
   GST_OBJECT_LOCK(self);
   const std::string host = self->host ? self->host : "",
@@ -142,11 +232,13 @@ static void configure(GstPoseLinkSink *self) {
   const std::string clock_address =
       self->clock_address && *self->clock_address ? self->clock_address : host;
   const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
-  const gint port = self->port, clock_port = self->clock_port;
+  const gint port = self->port, clock_port = self->clock_port, video_port = self->video_port;
+  const guint video_latency = self->video_latency_ms;
   GST_OBJECT_UNLOCK(self);
 
   const sg::LinkProfile profile = sg::LinkProfileByName(emulation);
   const sg::SrtpKey key = sg::LoadKeyFile(key_file);
+  if (video_port > 0) build_video(self, key, video_port, video_latency);
   GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
   g_object_set(self->enc, "key", kb, NULL);
   gst_buffer_unref(kb);
@@ -196,6 +288,9 @@ static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element,
     self->sent = 0;
     self->last_post = GST_CLOCK_TIME_NONE;
     self->max_offset = 0;
+    self->send_errors = 0;
+    self->last_error = GST_CLOCK_TIME_NONE;
+    self->keyring->Reset();
     if (self->clock) {
       GST_OBJECT_LOCK(self);
       const guint timeout_ms = self->clock_timeout_ms;
@@ -223,6 +318,29 @@ static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element,
     GST_OBJECT_FLAG_UNSET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
   }
   return ret;
+}
+
+// udpsink warns at every packet it cannot send (the link down: ENETUNREACH): a welder needs to
+// hear it once, not fifty times a second. The first one of each outage (5 s without one before
+// it) goes on, the rest are counted (send-errors in the stats).
+static void gst_pose_link_sink_handle_message(GstBin *bin, GstMessage *m) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(bin);
+  if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_WARNING &&
+      (GST_MESSAGE_SRC(m) == GST_OBJECT(self->rtp_out) ||
+       GST_MESSAGE_SRC(m) == GST_OBJECT(self->rtcp_out))) {
+    const GstClockTime now = gst_clock_get_time(self->local);
+    GST_OBJECT_LOCK(self);
+    ++self->send_errors;
+    const bool repeat =
+        GST_CLOCK_TIME_IS_VALID(self->last_error) && now < self->last_error + 5 * GST_SECOND;
+    self->last_error = now;
+    GST_OBJECT_UNLOCK(self);
+    if (repeat) {
+      gst_message_unref(m);
+      return;
+    }
+  }
+  GST_BIN_CLASS(gst_pose_link_sink_parent_class)->handle_message(bin, m);
 }
 
 static GstClock *gst_pose_link_sink_provide_clock(GstElement *element) {
@@ -260,6 +378,12 @@ static void gst_pose_link_sink_set_property(GObject *object, guint id, const GVa
       g_free(self->emulation);
       self->emulation = g_value_dup_string(value);
       break;
+    case PROP_VIDEO_PORT:
+      self->video_port = g_value_get_int(value);
+      break;
+    case PROP_VIDEO_LATENCY:
+      self->video_latency_ms = g_value_get_uint(value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -292,6 +416,12 @@ static void gst_pose_link_sink_get_property(GObject *object, guint id, GValue *v
     case PROP_EMULATION:
       g_value_set_string(value, self->emulation);
       break;
+    case PROP_VIDEO_PORT:
+      g_value_set_int(value, self->video_port);
+      break;
+    case PROP_VIDEO_LATENCY:
+      g_value_set_uint(value, self->video_latency_ms);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -307,6 +437,7 @@ static void gst_pose_link_sink_finalize(GObject *object) {
   g_free(self->missing);
   gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
   gst_object_unref(self->local);
+  delete self->keyring;
   G_OBJECT_CLASS(gst_pose_link_sink_parent_class)->finalize(object);
 }
 
@@ -320,6 +451,7 @@ static void gst_pose_link_sink_class_init(GstPoseLinkSinkClass *klass) {
   gobject_class->finalize = gst_pose_link_sink_finalize;
   element_class->change_state = gst_pose_link_sink_change_state;
   element_class->provide_clock = gst_pose_link_sink_provide_clock;
+  GST_BIN_CLASS(klass)->handle_message = gst_pose_link_sink_handle_message;
   const GParamFlags rw = static_cast<GParamFlags>(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS);
   g_object_class_install_property(
       gobject_class, PROP_HOST,
@@ -361,6 +493,20 @@ static void gst_pose_link_sink_class_init(GstPoseLinkSinkClass *klass) {
                           "0.1 % loss), wan (25 +- 8 ms, 1 % loss, duplicates, reordering)",
                           DEFAULT_EMULATION, rw));
   gst_element_class_add_static_pad_template(element_class, &sink_template);
+  gst_element_class_add_static_pad_template(element_class, &video_template);
+  g_object_class_install_property(
+      gobject_class, PROP_VIDEO_PORT,
+      g_param_spec_int("video-port", "Video port",
+                       "UDP port for the cell's picture (poselinksrc's video_sink, the same key): "
+                       "it comes out of the video_src pad (VP8), which must then be linked; 0 = "
+                       "no picture (port)",
+                       0, 65535, DEFAULT_VIDEO_PORT, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_VIDEO_LATENCY,
+      g_param_spec_uint("video-latency", "Video latency",
+                        "Jitter buffer of the cell's picture: how long a frame may wait for a late "
+                        "packet (ms)",
+                        0, 10000, DEFAULT_VIDEO_LATENCY_MS, rw));
   gst_element_class_set_static_metadata(
       element_class, "sensorguide remote link sink", "Sink/Network",
       "Sends the pose stream to the cell gateway: RTP with RTCP, SRTP-encrypted and authenticated, "
@@ -379,9 +525,15 @@ static void gst_pose_link_sink_init(GstPoseLinkSink *self) {
   self->port = DEFAULT_PORT;
   self->clock_port = DEFAULT_CLOCK_PORT;
   self->clock_timeout_ms = DEFAULT_CLOCK_TIMEOUT_MS;
+  self->video_port = DEFAULT_VIDEO_PORT;
+  self->video_latency_ms = DEFAULT_VIDEO_LATENCY_MS;
+  self->video_in = self->video_dec = self->video_depay = NULL;
+  self->keyring = new SgSrtpKeyring;
   self->sent = 0;
   self->last_post = GST_CLOCK_TIME_NONE;
   self->max_offset = 0;
+  self->send_errors = 0;
+  self->last_error = GST_CLOCK_TIME_NONE;
 
   self->pay = make(self, "rtpposepay", "pay");
   self->rtpbin = make(self, "rtpbin", "rtpbin");

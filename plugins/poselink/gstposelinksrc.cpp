@@ -16,6 +16,10 @@
  * With `clock-port` (the default) it serves the pipeline's clock (GstNetTimeProvider) to the
  * operator station, whose poselinksink runs its pipeline on it: one clock on both hosts.
  *
+ * A `video_sink` pad (requested, VP8) sends the cell's picture back to the station over SRTP with
+ * the same key (rtpbin session 1, netsim as `emulation` says), to `video-port` at the address the
+ * authenticated pose stream comes from: never to a host that does not hold the key.
+ *
  * `latency` is the jitter buffer's (rtpbin): 0, the default, pushes every pose as it comes; a pose
  * that a newer one overtook is dropped (the filter needs time order, and the newer one holds more).
  *
@@ -46,6 +50,7 @@
 #include "gstposelinksrc.h"
 
 #include <gst/net/gstnet.h>
+#include <gst/video/video.h>
 
 #include <map>
 #include <mutex>
@@ -54,7 +59,9 @@
 #include <vector>
 
 #include "link/key_file.h"
+#include "link/link_profile.h"
 #include "sgerror.h"
+#include "sgsrtpkeyring.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_pose_link_src_debug);
 #define GST_CAT_DEFAULT gst_pose_link_src_debug
@@ -63,16 +70,14 @@ GST_DEBUG_CATEGORY_STATIC(gst_pose_link_src_debug);
 #define DEFAULT_PORT 5004
 #define DEFAULT_CLOCK_PORT 5006
 #define DEFAULT_LATENCY_MS 0
-// SSRCs given the key that have not authenticated a packet yet, at most; and how long one keeps it.
-constexpr size_t kMaxPendingSsrcs = 8;
-constexpr GstClockTime kPendingTimeout = GST_SECOND;
+#define DEFAULT_VIDEO_PORT 5008
+#define DEFAULT_EMULATION "off"
 
 namespace {
 struct LinkState {
   std::mutex mutex;
-  GstCaps *key_caps = nullptr;              // what request-key answers
-  std::map<guint32, GstClockTime> pending;  // SSRC -> when it was given the key
-  std::set<guint32> authenticated;
+  SgSrtpKeyring keyring;
+  std::string station;  // the authenticated sender's address: where the picture goes
   // Per srtpdec input (RTP, RTCP; one streaming thread each). srtpdec drops silently, so a
   // packet's fate is known when the next one on its pad arrives: did anything come out since?
   struct Count {
@@ -94,14 +99,17 @@ struct LinkState {
 struct _GstPoseLinkSrc {
   GstBin parent;
   GstElement *rtp_in, *rtcp_in, *dec, *rtpbin, *depay;
+  GstElement *video_out;              // the picture's multiudpsink, once video_sink is requested
+  GstElement *video_enc, *video_sim;  // its srtpenc and netsim
   gchar *missing;
   GstClock *local;
   GstNetTimeProvider *provider;
   LinkState *state;
   // properties, under the object lock
-  gchar *address, *key_file;
-  gint port, clock_port;
+  gchar *address, *key_file, *emulation;
+  gint port, clock_port, video_port;
   guint latency_ms;
+  sg::SrtpKey key;  // loaded at NULL -> READY
 };
 
 G_DEFINE_TYPE(GstPoseLinkSrc, gst_pose_link_src, GST_TYPE_BIN);
@@ -115,6 +123,8 @@ enum {
   PROP_CLOCK_PORT,
   PROP_LATENCY,
   PROP_LINK_TIMEOUT,
+  PROP_VIDEO_PORT,
+  PROP_EMULATION,
   PROP_STATS
 };
 
@@ -122,6 +132,9 @@ static GstStaticPadTemplate src_template =
     GST_STATIC_PAD_TEMPLATE("src", GST_PAD_SRC, GST_PAD_ALWAYS,
                             GST_STATIC_CAPS("application/x-marker-pose; application/x-pose-state; "
                                             "application/x-aruco-stereo"));
+
+static GstStaticPadTemplate video_template = GST_STATIC_PAD_TEMPLATE(
+    "video_sink", GST_PAD_SINK, GST_PAD_REQUEST, GST_STATIC_CAPS("video/x-vp8"));
 
 static GstElement *make(GstPoseLinkSrc *self, const char *factory, const char *name) {
   GstElement *e = gst_element_factory_make(factory, name);
@@ -150,16 +163,15 @@ static GstStructure *make_stats(GstPoseLinkSrc *self) {
       "poselinksrc-stats", "packets", G_TYPE_UINT64, st->rtp.in + st->rtcp.in, "rejected",
       G_TYPE_UINT64, st->rtp.rejected + st->rtcp.rejected, "poses", G_TYPE_UINT64, poses, "lost",
       G_TYPE_UINT64, lost, "out-of-order", G_TYPE_UINT64, out_of_order, "outages", G_TYPE_UINT64,
-      outages, "senders", G_TYPE_UINT64, static_cast<guint64>(st->authenticated.size()), NULL);
+      outages, "senders", G_TYPE_UINT64, static_cast<guint64>(st->keyring.senders()), NULL);
 }
 
-// Every packet into srtpdec (both pads, their streaming threads, before srtpdec's lock): count
-// it; once a second take the key back from SSRCs that authenticated nothing, and post the stats.
+// Every packet into srtpdec (both pads, their streaming threads): count it; once a second post
+// the stats.
 static GstPadProbeReturn on_packet_in(GstPad *pad, GstPadProbeInfo *, gpointer data) {
   GstPoseLinkSrc *self = GST_POSE_LINK_SRC(data);
   LinkState *st = self->state;
   const GstClockTime now = gst_clock_get_time(self->local);
-  std::vector<guint32> expired;
   bool post = false;
   {
     std::lock_guard<std::mutex> lock(st->mutex);
@@ -167,56 +179,61 @@ static GstPadProbeReturn on_packet_in(GstPad *pad, GstPadProbeInfo *, gpointer d
     if (!GST_CLOCK_TIME_IS_VALID(st->last_post) || now >= st->last_post + GST_SECOND) {
       st->last_post = now;
       post = true;
-      for (auto it = st->pending.begin(); it != st->pending.end();) {
-        if (now >= it->second + kPendingTimeout) {
-          expired.push_back(it->first);
-          it = st->pending.erase(it);
-        } else {
-          ++it;
-        }
-      }
     }
   }
-  for (guint32 ssrc : expired) g_signal_emit_by_name(self->dec, "remove-key", ssrc);
   if (post)
     gst_element_post_message(GST_ELEMENT(self),
                              gst_message_new_element(GST_OBJECT(self), make_stats(self)));
   return GST_PAD_PROBE_OK;
 }
 
-static guint32 ssrc_of(GstBuffer *buf, gboolean rtcp) {
-  guint8 b[12];
-  const gsize n = gst_buffer_extract(buf, 0, b, sizeof b);
-  const gsize at = rtcp ? 4 : 8;  // RTP: after seq and timestamp; RTCP: after the first word
-  if (n < at + 4) return 0;
-  return static_cast<guint32>(b[at]) << 24 | b[at + 1] << 16 | b[at + 2] << 8 | b[at + 3];
+// The address an authenticated pose packet came from (udpsrc's GstNetAddressMeta).
+static std::string sender_address(GstBuffer *buf) {
+  GstNetAddressMeta *meta = gst_buffer_get_net_address_meta(buf);
+  if (!meta || !G_IS_INET_SOCKET_ADDRESS(meta->addr)) return "";
+  gchar *s = g_inet_address_to_string(
+      g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(meta->addr)));
+  std::string out = s ? s : "";
+  g_free(s);
+  return out;
 }
 
-// Every packet srtpdec let through: authenticated.
+// Every packet srtpdec let through: authenticated. The picture goes back to where the pose
+// stream comes from, so never to a host that does not hold the key.
 static GstPadProbeReturn on_packet_out(GstPad *pad, GstPadProbeInfo *info, gpointer data) {
   GstPoseLinkSrc *self = GST_POSE_LINK_SRC(data);
   LinkState *st = self->state;
   const gboolean rtcp = g_str_has_prefix(GST_PAD_NAME(pad), "rtcp");
-  const guint32 ssrc = ssrc_of(GST_PAD_PROBE_INFO_BUFFER(info), rtcp);
-  std::lock_guard<std::mutex> lock(st->mutex);
-  ++(rtcp ? st->rtcp : st->rtp).out;
-  if (st->authenticated.insert(ssrc).second)
-    GST_INFO_OBJECT(self, "sender SSRC %u authenticated", ssrc);
-  st->pending.erase(ssrc);
-  return GST_PAD_PROBE_OK;
-}
-
-// srtpdec asks for the key of an SSRC it has not seen (under its own lock: do not call it).
-static GstCaps *on_request_key(GstElement *, guint ssrc, gpointer data) {
-  GstPoseLinkSrc *self = GST_POSE_LINK_SRC(data);
-  LinkState *st = self->state;
-  std::lock_guard<std::mutex> lock(st->mutex);
-  if (!st->key_caps) return NULL;
-  if (!st->authenticated.count(ssrc)) {
-    if (st->pending.size() >= kMaxPendingSsrcs && !st->pending.count(ssrc)) return NULL;
-    st->pending.emplace(ssrc, gst_clock_get_time(self->local));
+  const std::string from = rtcp ? "" : sender_address(GST_PAD_PROBE_INFO_BUFFER(info));
+  bool moved = false;
+  {
+    std::lock_guard<std::mutex> lock(st->mutex);
+    ++(rtcp ? st->rtcp : st->rtp).out;
+    if (!from.empty() && from != st->station) {
+      st->station = from;
+      moved = true;
+    }
   }
-  return gst_caps_ref(st->key_caps);
+  if (!moved) return GST_PAD_PROBE_OK;
+  GST_OBJECT_LOCK(self);
+  GstElement *video = self->video_out ? GST_ELEMENT(gst_object_ref(self->video_out)) : NULL;
+  const gint video_port = self->video_port;
+  GST_OBJECT_UNLOCK(self);
+  if (video) {
+    GST_INFO_OBJECT(self, "the cell's picture goes to the station at %s:%d", from.c_str(),
+                    video_port);
+    g_signal_emit_by_name(video, "clear");
+    g_signal_emit_by_name(video, "add", from.c_str(), video_port);
+    gst_object_unref(video);
+    // The station decodes from a key frame on: ask the encoder for one now.
+    GstPad *ghost = gst_element_get_static_pad(GST_ELEMENT(self), "video_sink");
+    if (ghost) {
+      gst_pad_push_event(ghost, gst_video_event_new_upstream_force_key_unit(
+                                    GST_CLOCK_TIME_NONE, TRUE, 0));
+      gst_object_unref(ghost);
+    }
+  }
+  return GST_PAD_PROBE_OK;
 }
 
 // EOS out of the depayloader: nothing is in flight any more, the counts are final; post them.
@@ -252,6 +269,8 @@ static void on_pad_added(GstElement *, GstPad *pad, gpointer data) {
   gst_object_unref(sink);
 }
 
+static void configure_video(GstPoseLinkSrc *self);
+
 static void configure(GstPoseLinkSrc *self) {
   GST_OBJECT_LOCK(self);
   const std::string address = self->address ? self->address : DEFAULT_ADDRESS;
@@ -259,19 +278,13 @@ static void configure(GstPoseLinkSrc *self) {
   const gint port = self->port;
   const guint latency = self->latency_ms;
   GST_OBJECT_UNLOCK(self);
-  const sg::SrtpKey key = sg::LoadKeyFile(key_file);
-  GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
-  GstCaps *key_caps = gst_caps_new_simple(
-      "application/x-srtp", "srtp-key", GST_TYPE_BUFFER, kb, "srtp-cipher", G_TYPE_STRING,
-      "aes-128-icm", "srtp-auth", G_TYPE_STRING, "hmac-sha1-80", "srtcp-cipher", G_TYPE_STRING,
-      "aes-128-icm", "srtcp-auth", G_TYPE_STRING, "hmac-sha1-80", NULL);
-  gst_buffer_unref(kb);
-  {
-    LinkState *st = self->state;
-    std::lock_guard<std::mutex> lock(st->mutex);
-    if (st->key_caps) gst_caps_unref(st->key_caps);
-    st->key_caps = key_caps;
-  }
+  self->key = sg::LoadKeyFile(key_file);
+  GST_OBJECT_LOCK(self);
+  const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
+  GST_OBJECT_UNLOCK(self);
+  sg::LinkProfileByName(emulation);  // an unknown profile is an error now, not at video_sink
+  self->state->keyring.SetKey(self->key);
+  configure_video(self);
   GstCaps *rtp_caps = gst_caps_from_string(
       "application/x-srtp, media=(string)application, clock-rate=(int)90000, "
       "encoding-name=(string)X-SG-POSE, payload=(int)96");
@@ -320,8 +333,8 @@ static GstStateChangeReturn gst_pose_link_src_change_state(GstElement *element, 
   if (t == GST_STATE_CHANGE_READY_TO_PAUSED) {
     LinkState *st = self->state;
     std::lock_guard<std::mutex> lock(st->mutex);
-    st->pending.clear();
-    st->authenticated.clear();
+    st->keyring.Reset();
+    st->station.clear();
     st->rtp = st->rtcp = LinkState::Count{};
     st->last_post = GST_CLOCK_TIME_NONE;
   }
@@ -359,6 +372,13 @@ static void gst_pose_link_src_set_property(GObject *object, guint id, const GVal
     case PROP_LINK_TIMEOUT:
       if (self->depay) g_object_set_property(G_OBJECT(self->depay), "link-timeout", value);
       break;
+    case PROP_VIDEO_PORT:
+      self->video_port = g_value_get_int(value);
+      break;
+    case PROP_EMULATION:
+      g_free(self->emulation);
+      self->emulation = g_value_dup_string(value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -395,6 +415,12 @@ static void gst_pose_link_src_get_property(GObject *object, guint id, GValue *va
       else
         g_value_set_uint(value, 200);
       break;
+    case PROP_VIDEO_PORT:
+      g_value_set_int(value, self->video_port);
+      break;
+    case PROP_EMULATION:
+      g_value_set_string(value, self->emulation);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -405,12 +431,74 @@ static void gst_pose_link_src_finalize(GObject *object) {
   GstPoseLinkSrc *self = GST_POSE_LINK_SRC(object);
   g_free(self->address);
   g_free(self->key_file);
+  g_free(self->emulation);
   g_free(self->missing);
   if (self->provider) gst_object_unref(self->provider);
-  if (self->state->key_caps) gst_caps_unref(self->state->key_caps);
   delete self->state;
   gst_object_unref(self->local);
   G_OBJECT_CLASS(gst_pose_link_src_parent_class)->finalize(object);
+}
+
+// The picture's path: the key and the emulation (once video_sink exists and the key is loaded).
+static void configure_video(GstPoseLinkSrc *self) {
+  if (!self->video_enc) return;
+  GST_OBJECT_LOCK(self);
+  const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
+  GST_OBJECT_UNLOCK(self);
+  const sg::LinkProfile profile = sg::LinkProfileByName(emulation);
+  GstBuffer *kb = sg_srtp_key_buffer(self->key);
+  g_object_set(self->video_enc, "key", kb, NULL);
+  gst_buffer_unref(kb);
+  g_object_set(self->video_sim, "delay-probability", profile.max_delay_ms > 0 ? 1.0f : 0.0f,
+               "min-delay", profile.min_delay_ms, "max-delay", profile.max_delay_ms,
+               "drop-probability", static_cast<gfloat>(profile.drop), "duplicate-probability",
+               static_cast<gfloat>(profile.duplicate), NULL);
+}
+
+// video_sink: the cell's picture (VP8) back to the station, on the same key: rtpvp8pay ->
+// rtpbin session 1 -> srtpenc -> netsim -> multiudpsink, whose one client is set when the first
+// authenticated pose packet says where the station is.
+static GstPad *gst_pose_link_src_request_new_pad(GstElement *element, GstPadTemplate *templ,
+                                                 const gchar *, const GstCaps *) {
+  GstPoseLinkSrc *self = GST_POSE_LINK_SRC(element);
+  if (self->video_out || self->missing) return NULL;
+  GstElement *pay = make(self, "rtpvp8pay", "video_pay");
+  GstElement *enc = make(self, "srtpenc", "video_srtpenc");
+  GstElement *sim = make(self, "netsim", "video_netsim");
+  GstElement *out = make(self, "multiudpsink", "video_out");
+  if (self->missing) return NULL;
+  g_object_set(pay, "pt", 97, "mtu", 1200u, NULL);
+  g_object_set(enc, "rtp-cipher", 1 /* aes-128-icm */, "rtp-auth", 2 /* hmac-sha1-80 */,
+               "rtcp-cipher", 1, "rtcp-auth", 2, NULL);
+  g_object_set(out, "sync", FALSE, "async", FALSE, NULL);
+  if (!gst_element_link_pads(pay, "src", self->rtpbin, "send_rtp_sink_1") ||
+      !gst_element_link_pads(self->rtpbin, "send_rtp_src_1", enc, "rtp_sink_0") ||
+      !gst_element_link_pads(enc, "rtp_src_0", sim, "sink") || !gst_element_link(sim, out)) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("cannot build the picture's path"), (NULL));
+    return NULL;
+  }
+  for (GstElement *e : {out, sim, enc, pay}) gst_element_sync_state_with_parent(e);
+  GstPad *target = gst_element_get_static_pad(pay, "sink");
+  GstPad *ghost = gst_ghost_pad_new_from_template("video_sink", target, templ);
+  gst_object_unref(target);
+  gst_pad_set_active(ghost, TRUE);
+  gst_element_add_pad(element, ghost);
+  std::string station;
+  {
+    std::lock_guard<std::mutex> lock(self->state->mutex);
+    station = self->state->station;
+  }
+  GST_OBJECT_LOCK(self);
+  self->video_out = out;
+  self->video_enc = enc;
+  self->video_sim = sim;
+  const gint video_port = self->video_port;
+  const GstState state = GST_STATE(self);
+  GST_OBJECT_UNLOCK(self);
+  // Requested before READY (gst-launch), the key and the emulation come at READY (configure).
+  if (state >= GST_STATE_READY && !SG_TRY_ELEMENT(self, configure_video(self))) return NULL;
+  if (!station.empty()) g_signal_emit_by_name(out, "add", station.c_str(), video_port);
+  return ghost;
 }
 
 static void gst_pose_link_src_class_init(GstPoseLinkSrcClass *klass) {
@@ -460,6 +548,18 @@ static void gst_pose_link_src_class_init(GstPoseLinkSrcClass *klass) {
                         "rsisink's stale-timeout (ms)",
                         0, 600000, 200, rw));
   g_object_class_install_property(
+      gobject_class, PROP_VIDEO_PORT,
+      g_param_spec_int("video-port", "Video port",
+                       "UDP port at the station that the cell's picture (video_sink) is sent to, "
+                       "at the address the authenticated pose stream comes from (port)",
+                       1, 65535, DEFAULT_VIDEO_PORT, rw));
+  g_object_class_install_property(
+      gobject_class, PROP_EMULATION,
+      g_param_spec_string("emulation", "Network emulation",
+                          "netsim in the picture's path, for tests and demos: off, lan, metro, wan "
+                          "(as poselinksink's, lib/link/link_profile.h)",
+                          DEFAULT_EMULATION, rw));
+  g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",
                          "Counters since start (counts): packets, rejected, poses, lost, "
@@ -467,6 +567,8 @@ static void gst_pose_link_src_class_init(GstPoseLinkSrcClass *klass) {
                          GST_TYPE_STRUCTURE,
                          static_cast<GParamFlags>(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
   gst_element_class_add_static_pad_template(element_class, &src_template);
+  gst_element_class_add_static_pad_template(element_class, &video_template);
+  element_class->request_new_pad = gst_pose_link_src_request_new_pad;
   gst_element_class_set_static_metadata(
       element_class, "sensorguide remote link source", "Source/Network",
       "Receives the operator station's pose stream: SRTP-checked RTP with RTCP; serves the clock "
@@ -484,6 +586,10 @@ static void gst_pose_link_src_init(GstPoseLinkSrc *self) {
   self->port = DEFAULT_PORT;
   self->clock_port = DEFAULT_CLOCK_PORT;
   self->latency_ms = DEFAULT_LATENCY_MS;
+  self->video_port = DEFAULT_VIDEO_PORT;
+  self->emulation = g_strdup(DEFAULT_EMULATION);
+  self->video_out = self->video_enc = self->video_sim = NULL;
+  self->key = sg::SrtpKey{};
 
   self->rtp_in = make(self, "udpsrc", "rtp");
   self->rtcp_in = make(self, "udpsrc", "rtcp");
@@ -498,7 +604,7 @@ static void gst_pose_link_src_init(GstPoseLinkSrc *self) {
   gst_ghost_pad_set_target(GST_GHOST_PAD(ghost), depay_src);
   gst_pad_add_probe(depay_src, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_eos, self, NULL);
   gst_object_unref(depay_src);
-  g_signal_connect(self->dec, "request-key", G_CALLBACK(on_request_key), self);
+  self->state->keyring.Attach(self->dec);
   g_signal_connect(self->rtpbin, "pad-added", G_CALLBACK(on_pad_added), self);
   for (const char *name : {"rtp_sink", "rtcp_sink"}) {
     GstPad *p = gst_element_get_static_pad(self->dec, name);

@@ -8,6 +8,7 @@
 #include "gstposelinksrc.h"
 #include "gstrtpposedepay.h"
 #include "gstrtpposepay.h"
+#include "gsttimecodelatency.h"
 
 static gboolean plugin_init(GstPlugin *plugin) {
   gboolean ok = FALSE;
@@ -15,6 +16,7 @@ static gboolean plugin_init(GstPlugin *plugin) {
   ok |= GST_ELEMENT_REGISTER(rtpposedepay, plugin);
   ok |= GST_ELEMENT_REGISTER(poselinksink, plugin);
   ok |= GST_ELEMENT_REGISTER(poselinksrc, plugin);
+  ok |= GST_ELEMENT_REGISTER(timecodelatency, plugin);
   return ok;
 }
 

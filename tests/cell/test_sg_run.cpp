@@ -242,6 +242,7 @@ GST_START_TEST(test_shipped_pipelines_parse) {
       {"CONTROLLER", "127.0.0.1"},
       {"REGISTRATION", SgSourcePath("data/virtual-cell/registration.yml")},
       {"PREVIEW_SINK", "fakesink sync=false"},
+      {"PICTURE_SINK", "fakesink sync=false"},
       {"KEY", key},
       {"CELL_HOST", "127.0.0.1"},
       {"POSE_PORT", std::to_string(20000 + 2 * g_random_int_range(0, 10000))},

@@ -16,6 +16,8 @@ element_tests = {
   'test_rtpposedepay': [[gstrtp_dep, sg_gst_common_dep], [gstposelink]],
   'test_poselinksrc': [[gstapp_dep, threads_dep], [gstposelink]],
   'test_poselinksink': [[gstapp_dep, threads_dep], [gstposelink]],
+  'test_cellviewsrc': [[gstapp_dep], [gstvirtualrig, gstrsisink]],
+  'test_timecodelatency': [[], [gstposelink]],
   'test_element_docs': [[], sg_plugins],
 }
 foreach t, spec : element_tests

@@ -31,6 +31,8 @@ const std::map<std::string, std::string> kElements = {
     {"rtpposedepay", "plugins/poselink/gstrtpposedepay.cpp"},
     {"poselinksink", "plugins/poselink/gstposelinksink.cpp"},
     {"poselinksrc", "plugins/poselink/gstposelinksrc.cpp"},
+    {"timecodelatency", "plugins/poselink/gsttimecodelatency.cpp"},
+    {"cellviewsrc", "plugins/virtualrig/gstcellviewsrc.cpp"},
 };
 
 std::string ReadFile(const std::string &path) {

@@ -3,6 +3,8 @@
 // clock) to the nanosecond, also through the wan emulation; forged (wrong key), replayed,
 // tampered and garbage packets never reach downstream and are counted; a key file that others
 // can read is refused by both ends.
+#include <gst/app/gstappsrc.h>
+
 #include <set>
 
 #include "poselink_fixtures.h"
@@ -152,6 +154,61 @@ GST_START_TEST(test_forged_replayed_tampered_are_dropped) {
 }
 GST_END_TEST;
 
+// The cell's picture back to the station on the same key: VP8 frames of cellviewsrc through
+// poselinksrc's video_sink reach poselinksink's video_src once the station's poses have told the
+// gateway where it is, and their time codes read back as a latency on the shared clock.
+GST_START_TEST(test_picture_back_to_the_station) {
+  const int port = FreePortPair(), clock_port = FreePortPair(), video_port = FreePortPair();
+  const std::string key = KeyFile(kKey);
+  GstElement *gw = Launch("poselinksrc name=link port=" + std::to_string(port) +
+                          " clock-port=" + std::to_string(clock_port) + " key-file=" + key +
+                          " video-port=" + std::to_string(video_port) +
+                          " ! fakesink sync=false async=false "
+                          "cellviewsrc ! video/x-raw,width=320,height=180,framerate=25/1 ! "
+                          "videoconvert ! vp8enc deadline=1 lag-in-frames=0 ! link.video_sink");
+  Play(gw);
+  GstElement *op = Launch(
+      "appsrc name=in is-live=true format=time caps=application/x-marker-pose,framerate=50/1 "
+      "! poselinksink name=link host=127.0.0.1 port=" +
+      std::to_string(port) + " clock-port=" + std::to_string(clock_port) + " key-file=" + key +
+      " video-port=" + std::to_string(video_port) +
+      " link.video_src ! vp8dec ! timecodelatency name=tl ! fakesink sync=false async=false");
+  Play(op);
+  GstAppSrc *src = GST_APP_SRC(gst_bin_get_by_name(GST_BIN(op), "in"));
+  for (int i = 0; i < 150; ++i) {  // 3 s of poses: the gateway learns where the station is
+    GstClock *clock = gst_pipeline_get_clock(GST_PIPELINE(op));
+    const GstClockTime pts = gst_clock_get_time(clock) - gst_element_get_base_time(op);
+    gst_object_unref(clock);
+    sg::MarkerPose m;
+    m.pts_ns = pts;
+    m.sequence = i;
+    const std::vector<uint8_t> bytes = sg::Encode(m);
+    GstBuffer *b = gst_buffer_new_memdup(bytes.data(), bytes.size());
+    GST_BUFFER_PTS(b) = pts;
+    gst_app_src_push_buffer(src, b);
+    g_usleep(20000);
+  }
+  GstElement *tl = gst_bin_get_by_name(GST_BIN(op), "tl");
+  GstStructure *st = nullptr;
+  g_object_get(tl, "stats", &st, NULL);
+  guint64 frames = 0;
+  double p50 = -1;
+  ck_assert(gst_structure_get_uint64(st, "frames", &frames));
+  ck_assert(gst_structure_get_double(st, "latency-p50-ms", &p50));
+  gst_structure_free(st);
+  std::printf("picture: %" G_GUINT64_FORMAT " frames, glass-to-glass p50 %.1f ms (loopback)\n",
+              frames, p50);
+  ck_assert_uint_ge(frames, 25);    // at 25 fps, from when the gateway knew the station
+  ck_assert(p50 > 0 && p50 < 500);  // read, on one clock, not stale
+  gst_object_unref(tl);
+  gst_object_unref(src);
+  gst_element_set_state(op, GST_STATE_NULL);
+  gst_element_set_state(gw, GST_STATE_NULL);
+  gst_object_unref(op);
+  gst_object_unref(gw);
+}
+GST_END_TEST;
+
 // A key file that others can read is refused by both ends, with the fix in the message.
 GST_START_TEST(test_readable_key_file_is_refused) {
   const std::string key = KeyFile(kKey, 0644);
@@ -178,6 +235,7 @@ static Suite *poselinksrc_suite(void) {
   tcase_add_test(tc, test_exposure_crosses_the_link);
   tcase_add_test(tc, test_exposure_survives_the_wan);
   tcase_add_test(tc, test_forged_replayed_tampered_are_dropped);
+  tcase_add_test(tc, test_picture_back_to_the_station);
   tcase_add_test(tc, test_readable_key_file_is_refused);
   return s;
 }
