@@ -125,10 +125,18 @@ static void post_stats(GstPoseLinkSink *self) {
   gint64 offset = 0;
   if (self->clock) {
     synced = gst_clock_is_synced(self->clock);
-    const GstClockTime a = gst_clock_get_time(local);
-    const GstClockTime shared = gst_clock_get_time(self->clock);
-    const GstClockTime b = gst_clock_get_time(local);
-    offset = static_cast<gint64>(shared) - static_cast<gint64>(a / 2 + b / 2);
+    // The shared clock between two reads of the local one; of five tries the tightest, so that
+    // a preemption between the reads does not show as clock error.
+    GstClockTime best = GST_CLOCK_TIME_NONE;
+    for (int i = 0; i < 5; ++i) {
+      const GstClockTime a = gst_clock_get_time(local);
+      const GstClockTime shared = gst_clock_get_time(self->clock);
+      const GstClockTime b = gst_clock_get_time(local);
+      if (b - a < best) {
+        best = b - a;
+        offset = static_cast<gint64>(shared) - static_cast<gint64>(a / 2 + b / 2);
+      }
+    }
     if (synced) self->max_offset = MAX(self->max_offset, ABS(offset));
   }
   GST_OBJECT_LOCK(self);
@@ -145,7 +153,16 @@ static void post_stats(GstPoseLinkSink *self) {
 static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *info, gpointer data) {
   GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
   if (GST_PAD_PROBE_INFO_TYPE(info) & GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) {
-    if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS) post_stats(self);
+    if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS) {
+      post_stats(self);
+      // rtpbin sends EOS on the RTCP branch only after its BYE, whose timing follows RTCP's
+      // interval rules: it took over 10 s in 1 of 10 runs, and the pipeline's EOS waited for
+      // it. End that branch now (the BYE is not sent; the gateway times the sender out).
+      if (GstPad *rtcp = gst_element_get_static_pad(self->enc, "rtcp_sink_0")) {
+        gst_pad_send_event(rtcp, gst_event_new_eos());
+        gst_object_unref(rtcp);
+      }
+    }
     return GST_PAD_PROBE_OK;
   }
   ++self->sent;

@@ -12,10 +12,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "cell_report.h"
 #include "cell_test_util.h"
@@ -103,6 +105,9 @@ GST_START_TEST(test_remote_demo_over_wan) {
   ck_assert(re > cut + 1);
   int64_t t0 = -1;
   int tracking_before_reengage = 0, held = 0;
+  // The halt: the correction's speed as the link went silent, and the path it covered from then
+  // until it stood still (the end of the cut).
+  std::vector<std::pair<double, std::array<double, 3>>> around_cut;
   double x_halt = NAN, y_halt = NAN, z_halt = NAN, x_end = 0, y_end = 0, z_end = 0;
   sg::CsvReader cycles(f.cycle_log, {"mono_ns", "state", "x", "y", "z"});
   const size_t c_t = cycles.Column("mono_ns"), c_state = cycles.Column("state"),
@@ -112,6 +117,8 @@ GST_START_TEST(test_remote_demo_over_wan) {
     if (t0 < 0 && v[c_state] != "disengaged") t0 = t;
     if (t0 < 0) continue;
     const double s = (t - t0) / 1e9;
+    if (s >= cut - 0.1 && s < cut + 1)
+      around_cut.push_back({s, {std::stod(v[c_x]), std::stod(v[c_x + 1]), std::stod(v[c_x + 2])}});
     if (s < cut + 1 || s >= re - 0.5) continue;
     tracking_before_reengage += v[c_state] == "tracking";
     held += v[c_state] != "tracking";
@@ -125,6 +132,25 @@ GST_START_TEST(test_remote_demo_over_wan) {
     }
   }
   ck_assert_int_eq(tracking_before_reengage, 0);
+  ck_assert_uint_gt(around_cut.size(), 200);
+  auto dist = [](const std::array<double, 3> &a, const std::array<double, 3> &b) {
+    return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  };
+  size_t at_cut = 0;
+  while (at_cut < around_cut.size() && around_cut[at_cut].first < cut) ++at_cut;
+  ck_assert(at_cut > 10 && at_cut < around_cut.size());
+  const double v_cut = dist(around_cut[at_cut].second, around_cut[at_cut - 10].second) /
+                       (around_cut[at_cut].first - around_cut[at_cut - 10].first);
+  double path = 0;
+  for (size_t i = at_cut + 1; i < around_cut.size(); ++i)
+    path += dist(around_cut[i].second, around_cut[i - 1].second);
+  // What the limits allow: on the prediction until it is stale (posefilter max-age 250 ms at
+  // the gateway, plus a cycle and a frame), then braking at rsisink's max-accel 1000 mm/s^2 with
+  // its jerk limit (the ramp adds at most speed x accel / jerk = v x 0.1 s), 2 mm for rounding.
+  const double bound = v_cut * (0.25 + 0.03 + 0.1) + v_cut * v_cut / (2 * 1000) + 2;
+  std::printf("halt after the cut: %.1f mm at %.0f mm/s (bound %.1f mm)\n", path, v_cut, bound);
+  ck_assert_msg(path <= bound, "the robot ran %.1f mm after the link went silent (bound %.1f)",
+                path, bound);
   ck_assert_int_gt(held, 1000);
   // Standing still while held: the correction did not move from the end of the cut on.
   const double drift = std::hypot(x_end - x_halt, y_end - y_halt, z_end - z_halt);

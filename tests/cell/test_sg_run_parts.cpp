@@ -189,6 +189,35 @@ GST_END_TEST
 
 // A recording branch (rec*) whose sink fails at once (a full disk: /dev/full) is cut off and
 // removed; the other branch of the tee receives every buffer and the pipeline ends with EOS.
+// The EOS watch names the sinks that have not had their EOS: the branch that blocks a run's end.
+GST_START_TEST(test_eos_watch_names_the_waiting_sink) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(
+      "fakesrc is-live=true ! fakesink name=first async=false "
+      "fakesrc is-live=true ! fakesink name=second async=false",
+      &err);
+  ck_assert(p && !err);
+  ck_assert_int_ne(gst_element_set_state(p, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
+  sg::EosWatch watch;
+  watch.Install(GST_BIN(p));
+  const std::string both = watch.Waiting();
+  ck_assert_msg(both.find("first") != std::string::npos && both.find("second") != std::string::npos,
+                "%s", both.c_str());
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  gst_element_get_state(p, nullptr, nullptr, 5 * GST_SECOND);
+  GstElement* first = gst_bin_get_by_name(GST_BIN(p), "first");
+  GstPad* pad = gst_element_get_static_pad(first, "sink");
+  gst_pad_send_event(pad, gst_event_new_eos());
+  gst_object_unref(pad);
+  gst_object_unref(first);
+  const std::string left = watch.Waiting();
+  ck_assert_msg(left.find("first") == std::string::npos && left.find("second") != std::string::npos,
+                "%s", left.c_str());
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(p);
+}
+GST_END_TEST;
+
 GST_START_TEST(test_failed_branch_detached) {
   GstElement* p = Parse(
       "videotestsrc is-live=true num-buffers=60 ! video/x-raw,width=64,height=48,framerate=100/1 "
@@ -280,6 +309,7 @@ static Suite* sg_run_parts_suite() {
   tcase_add_test(tc, test_tracker_counters);
   tcase_add_test(tc, test_source_counters);
   tcase_add_test(tc, test_latency_events);
+  tcase_add_test(tc, test_eos_watch_names_the_waiting_sink);
   tcase_add_test(tc, test_failed_branch_detached);
   tcase_add_test(tc, test_preview_snapshots);
   tcase_add_test(tc, test_preview_unwritable);

@@ -1,5 +1,6 @@
 #include "probes.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 
@@ -201,6 +202,43 @@ bool LatencyRecorder::Write(const std::string& path, std::string* error) {
     return false;
   }
   return true;
+}
+
+void EosWatch::Install(GstBin* pipeline) {
+  for (GstElement* e : AllElements(pipeline)) {
+    if (!GST_IS_BIN(e) && GST_OBJECT_FLAG_IS_SET(e, GST_ELEMENT_FLAG_SINK)) {
+      for (GList* l = GST_ELEMENT_PADS(e); l; l = l->next) {
+        GstPad* pad = GST_PAD(l->data);
+        if (GST_PAD_DIRECTION(pad) != GST_PAD_SINK) continue;
+        gchar* path = gst_object_get_path_string(GST_OBJECT(e));
+        entries_.push_back(std::make_unique<Entry>(
+            Entry{this, std::string(path) + " (" + GST_PAD_NAME(pad) + ")"}));
+        g_free(path);
+        gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, OnEvent, entries_.back().get(),
+                          nullptr);
+      }
+    }
+    gst_object_unref(e);
+  }
+}
+
+GstPadProbeReturn EosWatch::OnEvent(GstPad*, GstPadProbeInfo* info, gpointer data) {
+  auto* entry = static_cast<Entry*>(data);
+  if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS) {
+    std::lock_guard<std::mutex> lock(entry->watch->m_);
+    entry->watch->done_.push_back(entry->name);
+  }
+  return GST_PAD_PROBE_OK;
+}
+
+std::string EosWatch::Waiting() {
+  std::lock_guard<std::mutex> lock(m_);
+  std::string out;
+  for (const auto& e : entries_) {
+    if (std::find(done_.begin(), done_.end(), e->name) != done_.end()) continue;
+    out += (out.empty() ? "" : ", ") + e->name;
+  }
+  return out;
 }
 
 }  // namespace sg

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -50,6 +51,26 @@ class LatencyRecorder {
   FrameProbe frame_probe_[2];
   std::atomic<int64_t> newest_state_pts_{-1};  // the pair the next pose-at answer is based on
   int64_t answered_pts_ = -1;                  // the answering thread only
+};
+
+// Which sinks have had their EOS: when the pipeline's EOS does not come, sg-run names the sinks
+// still waiting for it (the branch that blocked). Install at READY, when bins have built their
+// insides.
+class EosWatch {
+ public:
+  void Install(GstBin* pipeline);
+  // "path (pad), ..." of the sink pads without EOS yet; "" when all had it.
+  std::string Waiting();
+
+ private:
+  struct Entry {
+    EosWatch* watch;
+    std::string name;
+  };
+  static GstPadProbeReturn OnEvent(GstPad*, GstPadProbeInfo* info, gpointer data);
+  std::mutex m_;
+  std::vector<std::unique_ptr<Entry>> entries_;
+  std::vector<std::string> done_;
 };
 
 }  // namespace sg

@@ -38,6 +38,7 @@ struct Run {
 
   sg::StatusBoard board;  // the counters, the elements' latest messages, the status line
   sg::LatencyRecorder latency;
+  sg::EosWatch eos_watch;
   sg::DetachableBranch recording{"rec"};
   sg::DetachableBranch preview{sg::kPreviewPrefix};
   sg::PreviewBranch snapshots;
@@ -67,6 +68,9 @@ gboolean OnEosTimeout(gpointer data) {
                "sg-run: EOS did not arrive within %.0f s (a source that does not stop, or a "
                "blocked branch); stopping anyway: recordings may be incomplete\n",
                r->opt.eos_timeout_s);
+  const std::string waiting = r->eos_watch.Waiting();
+  if (!waiting.empty())
+    std::fprintf(stderr, "sg-run:   still waiting for EOS: %s\n", waiting.c_str());
   r->eos_timer = 0;
   Quit(r, 3);
   return G_SOURCE_REMOVE;
@@ -346,6 +350,10 @@ int main(int argc, char** argv) {
   g_unix_signal_add(SIGTERM, OnSignal, &r);
 
   r.start_us = r.last_status_us = g_get_monotonic_time();
+  // READY first: bins build their insides on the way (poselinksink's picture path), and the EOS
+  // watch sees every sink.
+  if (gst_element_set_state(r.pipeline, GST_STATE_READY) != GST_STATE_CHANGE_FAILURE)
+    r.eos_watch.Install(bin);
   if (gst_element_set_state(r.pipeline, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) {
     // The element posted why on the bus.
     bool printed = false;
