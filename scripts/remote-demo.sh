@@ -49,6 +49,9 @@ to_ns() { awk -v s="$1" 'BEGIN { printf "%.0f", s * 1e9 }'; }
 ENGAGE_LIST=$(for e in $ENGAGE_CHOICES; do printf '%s:%s ' "$(to_ns "$e")" "$e"; done)
 # The link cut (trajectory time, s) for each engage choice; the re-engage 7.3 s later.
 declare -A CUT_AT=([10.5]=11.3 [17.5]=18.3)
+# The profile's mean one-way delay (lib/link/link_profile.h), for the following error at it.
+declare -A ONE_WAY=([off]=0 [lan]=0 [metro]=5 [wan]=25)
+ONE_WAY_MS=${ONE_WAY[$WAN]}
 REENGAGE_AFTER=7.3
 
 if [ ! -x "$BUILD/tools/sg-run/sg-run" ] || [ ! -x "$BUILD/tools/krc4-sim/krc4-sim" ]; then
@@ -61,17 +64,13 @@ rm -rf "$OUT"
 mkdir -p "$OUT/gateway"
 # The link's key: made here for the demo; on real hosts, once, copied to both (docs/remote.md).
 (umask 077 && head -c 30 /dev/urandom | od -An -tx1 -v | tr -d ' \n' > "$OUT/link.key")
-KRC4_CPU= GW_CPU= RIG_CPU=
-if [ "$(nproc)" -ge 2 ]; then
-  KRC4_CPU="--cpu 0"
-  GW_CPU="cpu-affinity=0"
-  RIG_CPU="--cpu $(( $(nproc) - 1 ))"
-fi
+. scripts/lib/demo.sh
+demo_cpus
 
 cat > "$OUT/hosts.sh" <<INNER
 set -u
 cd "$ROOT"
-. scripts/lib/engage.sh
+. scripts/lib/demo.sh
 SG="$BUILD/tools/sg-run/sg-run"
 CELL=sgremote-cell CTL=sgremote-ctl
 pids=()
@@ -97,9 +96,9 @@ ip -n \$CTL link set lo up
 ip netns exec \$CELL "\$SG" --stats "$OUT/gateway/stats.txt" --duration 120 pipelines/gateway.pipeline \\
     KEY="$OUT/link.key" OUT="$OUT/gateway" RSI_ADDRESS=203.0.113.1 CONTROLLER=203.0.113.2 \\
     REGISTRATION=data/virtual-cell/registration.yml LINK_EMULATION=$WAN \\
-    RSI_OPTIONS="cycle-log=$OUT/cycles.csv $GW_CPU" ${GATEWAY_VARS:-} > "$OUT/gateway.log" 2>&1 &
+    RSI_OPTIONS="cycle-log=$OUT/cycles.csv $RSI_CPU" ${GATEWAY_VARS:-} > "$OUT/gateway.log" 2>&1 &
 gw=\$!; pids+=(\$gw)
-ip netns exec \$CELL bash -c ". scripts/lib/engage.sh; wait_for_udp_port 49152" ||
+ip netns exec \$CELL bash -c ". scripts/lib/demo.sh; wait_for_udp_port 49152" ||
   { echo "the gateway did not start: see $OUT/gateway.log" > "$OUT/krc4-sim.log"; echo 1 > "$OUT/krc4-sim.rc"; exit 1; }
 "\$SG" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" --duration 120 \\
     pipelines/operator.pipeline CELL_HOST=198.51.100.18 KEY="$OUT/link.key" OUT="$OUT" \\
@@ -152,7 +151,8 @@ CYCLE_LOG=()
 [ -s "$OUT/cycles.csv" ] && CYCLE_LOG=(--cycle-log "$OUT/cycles.csv")
 "$BUILD/tools/cell-report/cell-report" --truth "$OUT/truth.csv" --poses "$OUT/poses.csv" \
     --robot "$OUT/robot.csv" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \
-    "${CYCLE_LOG[@]}" --registration data/virtual-cell/registration.yml --png "$OUT/demo.png" || true
+    "${CYCLE_LOG[@]}" --registration data/virtual-cell/registration.yml --png "$OUT/demo.png" \
+    --also-lag "$ONE_WAY_MS" || true
 # The link, from both ends' stats.
 stat() { sed -n "s/^$2=//p" "$1" | head -n 1; }
 G=$OUT/gateway/stats.txt O=$OUT/stats.txt

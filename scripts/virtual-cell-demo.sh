@@ -61,23 +61,16 @@ RSI_OPTIONS=
 if gst-inspect-1.0 rsisink 2>/dev/null | grep -c 'cycle-log' >/dev/null; then
   RSI_OPTIONS="cycle-log=$OUT/cycles.csv"
 fi
-# The RSI exchange (rsisink's answering thread, krc4-sim) on CPU 0, the fake cameras' sending
-# threads on the last CPU (fake-rig --cpu): their ~230 MB/s through the veths is processed in softirqs
-# that no real-time thread can preempt (measured here: 100 late answers and an RSI stop in 11 s
-# with everything on any CPU, 0-7 late in 17 s apart).
-KRC4_CPU= RIG_CPU=
-if [ "$(nproc)" -ge 2 ]; then
-  RSI_OPTIONS="$RSI_OPTIONS cpu-affinity=0"
-  KRC4_CPU="--cpu 0"
-  RIG_CPU="--cpu $(( $(nproc) - 1 ))"
-fi
+. scripts/lib/demo.sh
+demo_cpus
+RSI_OPTIONS="$RSI_OPTIONS $RSI_CPU"
 
 # Inside the client namespace: the pipeline first (rsisink answers from READY on), then the
 # controller once rsisink's port is bound and the sensor runs, engaged at ENGAGE_AT.
 cat > "$OUT/cell.sh" <<INNER
 set -u
 cd "$ROOT"
-. scripts/lib/engage.sh
+. scripts/lib/demo.sh
 "$BUILD/tools/sg-run/sg-run" \$SG_RIG --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \\
     --duration 60 \\
     pipelines/virtual-cell.pipeline OUT="$OUT" RSI_OPTIONS="$RSI_OPTIONS" \$SG_VARS ${DEMO_VARS:-} \\

@@ -4,7 +4,8 @@
 # side with the virtual cell demo on one host: following error (zero lag, best lag and that lag),
 # poses lost, forged packets sent and rejected, clock error, the picture's glass-to-glass latency.
 # Figures only (root). SG_BENCH_RUNS (default 3) runs per profile, SG_BENCH_PROFILES (lan metro
-# wan).
+# wan). "lost" includes the ~50 poses of the 1 s link cut; "rejected" beyond "forged" are the
+# network's duplicates (SRTP's replay check).
 set -uo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${SG_BUILD_ROOT:-$root/build}
@@ -12,7 +13,7 @@ runs=${SG_BENCH_RUNS:-3}
 profiles=${SG_BENCH_PROFILES:-lan metro wan}
 [ "$(id -u)" = 0 ] || { echo "bench-remote: needs root (network namespaces)"; exit 1; }
 out=$(mktemp -d /tmp/bench-remote-XXXXXX)
-field() { sed -n "s/^$2=//p" "$1" | head -n 1; }
+field() { [ -f "$1" ] && sed -n "s/^$2=//p" "$1" | head -n 1; }
 row() {  # NAME DIR LOG
   local zero best lag
   zero=$(sed -n 's/.*following error at zero lag *RMS \([0-9.]*\) mm, max \([0-9.]*\) mm.*/\1 \/ \2/p' "$3")

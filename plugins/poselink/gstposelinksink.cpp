@@ -49,7 +49,7 @@
 #include "link/key_file.h"
 #include "link/link_profile.h"
 #include "sgerror.h"
-#include "sgsrtpkeyring.h"
+#include "sglinkparts.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_pose_link_sink_debug);
 #define GST_CAT_DEFAULT gst_pose_link_sink_debug
@@ -107,16 +107,6 @@ static GstStaticPadTemplate sink_template =
 
 static GstStaticPadTemplate video_template = GST_STATIC_PAD_TEMPLATE(
     "video_src", GST_PAD_SRC, GST_PAD_SOMETIMES, GST_STATIC_CAPS("video/x-vp8"));
-
-static GstElement *make(GstPoseLinkSink *self, const char *factory, const char *name) {
-  GstElement *e = gst_element_factory_make(factory, name);
-  if (!e) {
-    if (!self->missing) self->missing = g_strdup(factory);
-    return NULL;
-  }
-  gst_bin_add(GST_BIN(self), e);
-  return e;
-}
 
 // The stats message (the streaming thread).
 static void post_stats(GstPoseLinkSink *self) {
@@ -178,16 +168,8 @@ static GstPadProbeReturn on_pose(GstPad *, GstPadProbeInfo *info, gpointer data)
 // back with a new SSRC).
 static void on_video_pad(GstElement *, GstPad *pad, gpointer data) {
   GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
-  if (!g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_1_")) return;
-  GstPad *sink = gst_element_get_static_pad(self->video_depay, "sink");
-  if (GstPad *old = gst_pad_get_peer(sink)) {
-    gst_pad_unlink(old, sink);
-    gst_object_unref(old);
-  }
-  if (gst_pad_link(pad, sink) != GST_PAD_LINK_OK)
-    GST_ELEMENT_WARNING(self, CORE, NEGOTIATION, ("cannot link the cell's picture"),
-                        ("pad %s", GST_PAD_NAME(pad)));
-  gst_object_unref(sink);
+  if (g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_1_"))
+    sg_link_follow(GST_ELEMENT(self), pad, self->video_depay);
 }
 
 // EOS into the picture's path before any picture came: rtpbin has no pad to pass it on, so it
@@ -211,9 +193,9 @@ static GstPadProbeReturn on_video_eos(GstPad *, GstPadProbeInfo *info, gpointer 
 // The picture's path, once: built on the first NULL -> READY with video-port > 0.
 static void build_video(GstPoseLinkSink *self, const sg::SrtpKey &key, gint port, guint latency) {
   if (!self->video_in) {
-    self->video_in = make(self, "udpsrc", "video_in");
-    self->video_dec = make(self, "srtpdec", "video_srtpdec");
-    self->video_depay = make(self, "rtpvp8depay", "video_depay");
+    self->video_in = sg_link_make(GST_BIN(self), &self->missing, "udpsrc", "video_in");
+    self->video_dec = sg_link_make(GST_BIN(self), &self->missing, "srtpdec", "video_srtpdec");
+    self->video_depay = sg_link_make(GST_BIN(self), &self->missing, "rtpvp8depay", "video_depay");
     if (self->missing)
       throw sg::Error(sg::ErrorCategory::kResource,
                       std::string("element ") + self->missing + " is missing");
@@ -242,6 +224,15 @@ static void build_video(GstPoseLinkSink *self, const sg::SrtpKey &key, gint port
   g_object_set(self->rtpbin, "latency", latency, NULL);
 }
 
+// Lets go of the net clock. Its statistics go to our bus: unset that first, since the clock's
+// thread lives on (GStreamer shares and caches the internal clock) and would post to a bus
+// that is gone.
+static void drop_clock(GstPoseLinkSink *self) {
+  if (!self->clock) return;
+  g_object_set(self->clock, "bus", NULL, NULL);
+  gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+}
+
 static void configure(GstPoseLinkSink *self) {
   GST_OBJECT_LOCK(self);
   const std::string host = self->host ? self->host : "",
@@ -256,15 +247,10 @@ static void configure(GstPoseLinkSink *self) {
   const sg::LinkProfile profile = sg::LinkProfileByName(emulation);
   const sg::SrtpKey key = sg::LoadKeyFile(key_file);
   if (video_port > 0) build_video(self, key, video_port, video_latency);
-  GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
-  g_object_set(self->enc, "key", kb, NULL);
-  gst_buffer_unref(kb);
+  sg_link_set_srtpenc(self->enc, key);
   g_object_set(self->rtp_out, "host", host.c_str(), "port", port, NULL);
   g_object_set(self->rtcp_out, "host", host.c_str(), "port", port + 1, NULL);
-  g_object_set(self->netsim, "delay-probability", profile.max_delay_ms > 0 ? 1.0f : 0.0f,
-               "min-delay", profile.min_delay_ms, "max-delay", profile.max_delay_ms,
-               "drop-probability", static_cast<gfloat>(profile.drop), "duplicate-probability",
-               static_cast<gfloat>(profile.duplicate), NULL);
+  sg_link_set_netsim(self->netsim, profile);
   if (clock_port > 0) {
     GstClock *c = gst_net_client_clock_new("poselink-clock", clock_address.c_str(), clock_port, 0);
     if (!c)
@@ -276,6 +262,7 @@ static void configure(GstPoseLinkSink *self) {
       g_object_set(c, "bus", bus, NULL);  // its gst-netclock-statistics messages
       gst_object_unref(bus);
     }
+    drop_clock(self);
     gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), GST_OBJECT(c));
     gst_object_unref(c);
     // The parent bin chose its clock when we were added, before this one existed: tell it.
@@ -283,7 +270,7 @@ static void configure(GstPoseLinkSink *self) {
     gst_element_post_message(GST_ELEMENT(self),
                              gst_message_new_clock_provide(GST_OBJECT(self), self->clock, TRUE));
   } else {
-    gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+    drop_clock(self);
     GST_OBJECT_FLAG_UNSET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
   }
   GST_INFO_OBJECT(self, "to %s:%d (RTCP %d), clock %s:%d, emulation %s", host.c_str(), port,
@@ -331,7 +318,7 @@ static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element,
   const GstStateChangeReturn ret =
       GST_ELEMENT_CLASS(gst_pose_link_sink_parent_class)->change_state(element, t);
   if (t == GST_STATE_CHANGE_READY_TO_NULL) {
-    gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+    drop_clock(self);
     GST_OBJECT_FLAG_UNSET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
   }
   return ret;
@@ -452,7 +439,7 @@ static void gst_pose_link_sink_finalize(GObject *object) {
   g_free(self->clock_address);
   g_free(self->emulation);
   g_free(self->missing);
-  gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
+  drop_clock(self);
   gst_object_unref(self->local);
   delete self->keyring;
   G_OBJECT_CLASS(gst_pose_link_sink_parent_class)->finalize(object);
@@ -552,20 +539,18 @@ static void gst_pose_link_sink_init(GstPoseLinkSink *self) {
   self->send_errors = 0;
   self->last_error = GST_CLOCK_TIME_NONE;
 
-  self->pay = make(self, "rtpposepay", "pay");
-  self->rtpbin = make(self, "rtpbin", "rtpbin");
-  self->enc = make(self, "srtpenc", "srtpenc");
-  self->netsim = make(self, "netsim", "netsim");
-  self->rtp_out = make(self, "udpsink", "rtp");
-  self->rtcp_out = make(self, "udpsink", "rtcp");
+  self->pay = sg_link_make(GST_BIN(self), &self->missing, "rtpposepay", "pay");
+  self->rtpbin = sg_link_make(GST_BIN(self), &self->missing, "rtpbin", "rtpbin");
+  self->enc = sg_link_make(GST_BIN(self), &self->missing, "srtpenc", "srtpenc");
+  self->netsim = sg_link_make(GST_BIN(self), &self->missing, "netsim", "netsim");
+  self->rtp_out = sg_link_make(GST_BIN(self), &self->missing, "udpsink", "rtp");
+  self->rtcp_out = sg_link_make(GST_BIN(self), &self->missing, "udpsink", "rtcp");
   GstPad *ghost = gst_ghost_pad_new_no_target_from_template(
       "sink", gst_element_class_get_pad_template(GST_ELEMENT_GET_CLASS(self), "sink"));
   gst_element_add_pad(GST_ELEMENT(self), ghost);
   if (self->missing) return;
   g_object_set(self->rtp_out, "sync", FALSE, "async", FALSE, NULL);
   g_object_set(self->rtcp_out, "sync", FALSE, "async", FALSE, NULL);
-  g_object_set(self->enc, "rtp-cipher", 1 /* aes-128-icm */, "rtp-auth", 2 /* hmac-sha1-80 */,
-               "rtcp-cipher", 1, "rtcp-auth", 2, NULL);
   GstPad *pay_sink = gst_element_get_static_pad(self->pay, "sink");
   gst_ghost_pad_set_target(GST_GHOST_PAD(ghost), pay_sink);
   gst_pad_add_probe(

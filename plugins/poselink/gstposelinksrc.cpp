@@ -61,7 +61,7 @@
 #include "link/key_file.h"
 #include "link/link_profile.h"
 #include "sgerror.h"
-#include "sgsrtpkeyring.h"
+#include "sglinkparts.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_pose_link_src_debug);
 #define GST_CAT_DEFAULT gst_pose_link_src_debug
@@ -135,16 +135,6 @@ static GstStaticPadTemplate src_template =
 
 static GstStaticPadTemplate video_template = GST_STATIC_PAD_TEMPLATE(
     "video_sink", GST_PAD_SINK, GST_PAD_REQUEST, GST_STATIC_CAPS("video/x-vp8"));
-
-static GstElement *make(GstPoseLinkSrc *self, const char *factory, const char *name) {
-  GstElement *e = gst_element_factory_make(factory, name);
-  if (!e) {
-    if (!self->missing) self->missing = g_strdup(factory);
-    return NULL;
-  }
-  gst_bin_add(GST_BIN(self), e);
-  return e;
-}
 
 static GstStructure *make_stats(GstPoseLinkSrc *self) {
   GstStructure *d = NULL;
@@ -228,8 +218,8 @@ static GstPadProbeReturn on_packet_out(GstPad *pad, GstPadProbeInfo *info, gpoin
     // The station decodes from a key frame on: ask the encoder for one now.
     GstPad *ghost = gst_element_get_static_pad(GST_ELEMENT(self), "video_sink");
     if (ghost) {
-      gst_pad_push_event(ghost, gst_video_event_new_upstream_force_key_unit(
-                                    GST_CLOCK_TIME_NONE, TRUE, 0));
+      gst_pad_push_event(ghost,
+                         gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
       gst_object_unref(ghost);
     }
   }
@@ -255,18 +245,8 @@ static GstPadProbeReturn on_eos(GstPad *, GstPadProbeInfo *info, gpointer data) 
 // comes back with a new SSRC).
 static void on_pad_added(GstElement *, GstPad *pad, gpointer data) {
   GstPoseLinkSrc *self = GST_POSE_LINK_SRC(data);
-  if (!g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_")) return;
-  GstPad *sink = gst_element_get_static_pad(self->depay, "sink");
-  if (GstPad *old = gst_pad_get_peer(sink)) {
-    gst_pad_unlink(old, sink);
-    gst_object_unref(old);
-  }
-  if (gst_pad_link(pad, sink) != GST_PAD_LINK_OK)
-    GST_ELEMENT_WARNING(self, CORE, NEGOTIATION, ("cannot link the new sender's stream"),
-                        ("pad %s", GST_PAD_NAME(pad)));
-  else
-    GST_INFO_OBJECT(self, "following %s", GST_PAD_NAME(pad));
-  gst_object_unref(sink);
+  if (g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_0_"))
+    sg_link_follow(GST_ELEMENT(self), pad, self->depay);
 }
 
 static void configure_video(GstPoseLinkSrc *self);
@@ -446,13 +426,8 @@ static void configure_video(GstPoseLinkSrc *self) {
   const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
   GST_OBJECT_UNLOCK(self);
   const sg::LinkProfile profile = sg::LinkProfileByName(emulation);
-  GstBuffer *kb = sg_srtp_key_buffer(self->key);
-  g_object_set(self->video_enc, "key", kb, NULL);
-  gst_buffer_unref(kb);
-  g_object_set(self->video_sim, "delay-probability", profile.max_delay_ms > 0 ? 1.0f : 0.0f,
-               "min-delay", profile.min_delay_ms, "max-delay", profile.max_delay_ms,
-               "drop-probability", static_cast<gfloat>(profile.drop), "duplicate-probability",
-               static_cast<gfloat>(profile.duplicate), NULL);
+  sg_link_set_srtpenc(self->video_enc, self->key);
+  sg_link_set_netsim(self->video_sim, profile);
 }
 
 // video_sink: the cell's picture (VP8) back to the station, on the same key: rtpvp8pay ->
@@ -462,14 +437,12 @@ static GstPad *gst_pose_link_src_request_new_pad(GstElement *element, GstPadTemp
                                                  const gchar *, const GstCaps *) {
   GstPoseLinkSrc *self = GST_POSE_LINK_SRC(element);
   if (self->video_out || self->missing) return NULL;
-  GstElement *pay = make(self, "rtpvp8pay", "video_pay");
-  GstElement *enc = make(self, "srtpenc", "video_srtpenc");
-  GstElement *sim = make(self, "netsim", "video_netsim");
-  GstElement *out = make(self, "multiudpsink", "video_out");
+  GstElement *pay = sg_link_make(GST_BIN(self), &self->missing, "rtpvp8pay", "video_pay");
+  GstElement *enc = sg_link_make(GST_BIN(self), &self->missing, "srtpenc", "video_srtpenc");
+  GstElement *sim = sg_link_make(GST_BIN(self), &self->missing, "netsim", "video_netsim");
+  GstElement *out = sg_link_make(GST_BIN(self), &self->missing, "multiudpsink", "video_out");
   if (self->missing) return NULL;
   g_object_set(pay, "pt", 97, "mtu", 1200u, NULL);
-  g_object_set(enc, "rtp-cipher", 1 /* aes-128-icm */, "rtp-auth", 2 /* hmac-sha1-80 */,
-               "rtcp-cipher", 1, "rtcp-auth", 2, NULL);
   g_object_set(out, "sync", FALSE, "async", FALSE, NULL);
   if (!gst_element_link_pads(pay, "src", self->rtpbin, "send_rtp_sink_1") ||
       !gst_element_link_pads(self->rtpbin, "send_rtp_src_1", enc, "rtp_sink_0") ||
@@ -591,11 +564,11 @@ static void gst_pose_link_src_init(GstPoseLinkSrc *self) {
   self->video_out = self->video_enc = self->video_sim = NULL;
   self->key = sg::SrtpKey{};
 
-  self->rtp_in = make(self, "udpsrc", "rtp");
-  self->rtcp_in = make(self, "udpsrc", "rtcp");
-  self->dec = make(self, "srtpdec", "srtpdec");
-  self->rtpbin = make(self, "rtpbin", "rtpbin");
-  self->depay = make(self, "rtpposedepay", "depay");
+  self->rtp_in = sg_link_make(GST_BIN(self), &self->missing, "udpsrc", "rtp");
+  self->rtcp_in = sg_link_make(GST_BIN(self), &self->missing, "udpsrc", "rtcp");
+  self->dec = sg_link_make(GST_BIN(self), &self->missing, "srtpdec", "srtpdec");
+  self->rtpbin = sg_link_make(GST_BIN(self), &self->missing, "rtpbin", "rtpbin");
+  self->depay = sg_link_make(GST_BIN(self), &self->missing, "rtpposedepay", "depay");
   GstPad *ghost = gst_ghost_pad_new_no_target_from_template(
       "src", gst_element_class_get_pad_template(GST_ELEMENT_GET_CLASS(self), "src"));
   gst_element_add_pad(GST_ELEMENT(self), ghost);

@@ -3,7 +3,7 @@
 # cell's picture back) and timecodelatency (the picture's glass-to-glass latency).
 gstposelink = library('gstposelink',
   'plugin.cpp', 'gstrtpposepay.cpp', 'gstrtpposedepay.cpp', 'gstposelinksink.cpp',
-  'gstposelinksrc.cpp', 'gsttimecodelatency.cpp', 'sgsrtpkeyring.cpp',
+  'gstposelinksrc.cpp', 'gsttimecodelatency.cpp', 'sglinkparts.cpp',
   dependencies: [gst_dep, gstbase_dep, gstvideo_dep, gstrtp_dep, gstnet_dep, gio_dep, core_dep,
     sg_gst_common_dep],
   cpp_args: plugin_cpp_args,

@@ -149,6 +149,14 @@ GST_START_TEST(test_following_error_at_zero_and_best_lag) {
   SG_ASSERT_NEAR(r.lag_ms, 40, 4.1);
   ck_assert_msg(r.follow_err_mm.rms < 0.1, "best-lag RMS %.3f mm", r.follow_err_mm.rms);
   ck_assert_uint_gt(r.follow_zero_mm.n, 450);  // 1.5-3 s and 5.5-6 s of 4 ms cycles
+  // The error at a lag asked for (the remote demo's one-way delay): 40 ms is where the robot is.
+  Run asked = MakeRun(40, true);
+  asked.files.also_lag_ms = 40;
+  const sg::CellReport a = sg::AnalyseCellRun(asked.files);
+  SG_ASSERT_NEAR(a.also_lag_ms, 40, 0);
+  ck_assert_msg(a.follow_also_mm.rms < 0.1, "at 40 ms RMS %.3f mm", a.follow_also_mm.rms);
+  ck_assert(sg::FormatCellReport(a).find("one-way delay") != std::string::npos);
+  ck_assert(sg::FormatCellReport(r).find("one-way delay") == std::string::npos);
   // A robot on the hand at the same instant, with its own offset after the re-anchor: nothing
   // left once each segment's offset is removed.
   const sg::CellReport z = sg::AnalyseCellRun(MakeRun(0, true).files);

@@ -1,5 +1,6 @@
 // cell-report: the virtual cell demo's summary table and plot from one run's files.
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -8,6 +9,7 @@
 static const char* kUsage =
     "Usage: cell-report --truth FILE [--poses FILE] [--robot FILE] [--stats FILE]\n"
     "                   [--registration FILE] [--latency FILE] [--cycle-log FILE] [--png FILE]\n"
+    "                   [--also-lag MS]\n"
     "       cell-report --latency FILE\n"
     "\n"
     "Prints the virtual cell's summary: the robot's following error (krc4-sim's actual pose\n"
@@ -28,6 +30,8 @@ static const char* kUsage =
     "                       exposure (aravissrc's PTS; p50, p99); alone (or with --truth)\n"
     "                       also prints exposure -> frames at\n"
     "                       arucostereo -> filtered state -> first RSI answer (median, p99, max)\n"
+    "  --also-lag MS        the following error at this lag too (0-400 ms; the remote demo:\n"
+    "                       the link's one-way delay)\n"
     "  --cycle-log FILE     rsisink cycle-log (ipoc,mono_ns,state,limits,...): the cycles in\n"
     "                       which a limit acted\n"
     "Exit status: 0 ok, 1 a file is missing or malformed, 2 bad usage.\n";
@@ -63,7 +67,14 @@ int main(int argc, char** argv) {
       latency = f.latency = v;
     else if (a == "--cycle-log")
       f.cycle_log = v;
-    else {
+    else if (a == "--also-lag") {
+      char* end = nullptr;
+      f.also_lag_ms = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end || f.also_lag_ms < 0 || f.also_lag_ms > 400) {
+        std::fprintf(stderr, "cell-report: --also-lag %s: a lag of 0 to 400 ms\n", v.c_str());
+        return 2;
+      }
+    } else {
       std::fprintf(stderr, "cell-report: unknown option %s (see --help)\n", a.c_str());
       return 2;
     }

@@ -432,6 +432,10 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
       r.lag_ms = best_lag / 1e6;
       const Follow at_best = follow(best_lag);
       r.follow_err_mm = at_best.counted;
+      if (f.also_lag_ms >= 0) {
+        r.also_lag_ms = f.also_lag_ms;
+        r.follow_also_mm = follow(int64_t(f.also_lag_ms * 1e6)).counted;
+      }
       const Eigen::Vector3d r0 = robot[zero.at.empty() ? 0 : zero.at.front()].p;
       for (size_t j = 0; j < zero.at.size(); ++j) {
         const TimedPoint& p = robot[zero.at[j]];
@@ -496,6 +500,9 @@ std::string FormatCellReport(const CellReport& r) {
        r.follow_zero_mm.max, r.follow_zero_mm.n);
   line("... at the best-fit lag", "RMS %.2f mm, max %.2f mm at %+.0f ms (> 0: robot behind)",
        r.follow_err_mm.rms, r.follow_err_mm.max, r.lag_ms);
+  if (r.also_lag_ms >= 0)
+    line("... at the link's one-way delay", "RMS %.2f mm, max %.2f mm at %+.0f ms",
+         r.follow_also_mm.rms, r.follow_also_mm.max, r.also_lag_ms);
   if (r.have_cycle_log) {
     std::string kinds;
     for (const auto& kv : r.limit_by_kind)

@@ -26,6 +26,8 @@ struct CellRunFiles {
   std::string registration;  // left camera -> base (R, T)
   std::string latency;       // sg-run --latency: PTS -> exposure per frame ("" = none)
   std::string cycle_log;     // rsisink cycle-log: limits per answered cycle ("" = none)
+  double also_lag_ms = -1;   // >= 0: the following error at this lag too (the remote link's
+                             // one-way delay); < 0 = none
 };
 
 struct Percentiles {
@@ -87,6 +89,8 @@ struct CellReport {
   Percentiles follow_zero_mm;  // the hand at the same instant: what a welder sees
   Percentiles follow_err_mm;   // the hand `lag_ms` earlier, the lag that fits best
   double lag_ms = 0;           // best fit, -200..400 ms in 4 ms steps (> 0: robot behind)
+  double also_lag_ms = -1;     // CellRunFiles::also_lag_ms, and the error there:
+  Percentiles follow_also_mm;
   std::vector<TimedPoint> robot_disp, marker_disp;  // base frame, since engage (zero lag)
   std::vector<std::pair<int64_t, double>> follow_zero_t, follow_err_t;  // every engaged cycle
   // Limits (rsisink cycle-log): engaged cycles in which one acted, by sg::LimitFlags name.

@@ -1,10 +1,10 @@
-#include "sgsrtpkeyring.h"
+#include "sglinkparts.h"
 
 GST_DEBUG_CATEGORY_STATIC(sg_srtp_keyring_debug);
 #define GST_CAT_DEFAULT sg_srtp_keyring_debug
 
 SgSrtpKeyring::SgSrtpKeyring() : clock_(gst_system_clock_obtain()) {
-  GST_DEBUG_CATEGORY_INIT(sg_srtp_keyring_debug, "sgsrtpkeyring", 0,
+  GST_DEBUG_CATEGORY_INIT(sg_srtp_keyring_debug, "sglinkparts", 0,
                           "sensorguide remote link: SRTP keys per SSRC");
 }
 
@@ -14,7 +14,7 @@ SgSrtpKeyring::~SgSrtpKeyring() {
 }
 
 void SgSrtpKeyring::SetKey(const sg::SrtpKey &key) {
-  GstBuffer *kb = sg_srtp_key_buffer(key);
+  GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
   GstCaps *caps = gst_caps_new_simple(
       "application/x-srtp", "srtp-key", GST_TYPE_BUFFER, kb, "srtp-cipher", G_TYPE_STRING,
       "aes-128-icm", "srtp-auth", G_TYPE_STRING, "hmac-sha1-80", "srtcp-cipher", G_TYPE_STRING,
@@ -108,6 +108,40 @@ guint32 sg_packet_ssrc(GstBuffer *buf, gboolean rtcp) {
   return static_cast<guint32>(b[at]) << 24 | b[at + 1] << 16 | b[at + 2] << 8 | b[at + 3];
 }
 
-GstBuffer *sg_srtp_key_buffer(const sg::SrtpKey &key) {
-  return gst_buffer_new_memdup(key.data(), key.size());
+GstElement *sg_link_make(GstBin *bin, gchar **missing, const char *factory, const char *name) {
+  GstElement *e = gst_element_factory_make(factory, name);
+  if (!e) {
+    if (!*missing) *missing = g_strdup(factory);
+    return NULL;
+  }
+  gst_bin_add(bin, e);
+  return e;
+}
+
+void sg_link_set_srtpenc(GstElement *srtpenc, const sg::SrtpKey &key) {
+  GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
+  g_object_set(srtpenc, "rtp-cipher", 1 /* aes-128-icm */, "rtp-auth", 2 /* hmac-sha1-80 */,
+               "rtcp-cipher", 1, "rtcp-auth", 2, "key", kb, NULL);
+  gst_buffer_unref(kb);
+}
+
+void sg_link_set_netsim(GstElement *netsim, const sg::LinkProfile &profile) {
+  g_object_set(netsim, "delay-probability", profile.max_delay_ms > 0 ? 1.0f : 0.0f, "min-delay",
+               profile.min_delay_ms, "max-delay", profile.max_delay_ms, "drop-probability",
+               static_cast<gfloat>(profile.drop), "duplicate-probability",
+               static_cast<gfloat>(profile.duplicate), NULL);
+}
+
+void sg_link_follow(GstElement *owner, GstPad *pad, GstElement *depay) {
+  GstPad *sink = gst_element_get_static_pad(depay, "sink");
+  if (GstPad *old = gst_pad_get_peer(sink)) {
+    gst_pad_unlink(old, sink);
+    gst_object_unref(old);
+  }
+  if (gst_pad_link(pad, sink) != GST_PAD_LINK_OK)
+    GST_ELEMENT_WARNING(owner, CORE, NEGOTIATION, ("cannot link the new sender's stream"),
+                        ("pad %s", GST_PAD_NAME(pad)));
+  else
+    GST_INFO_OBJECT(owner, "following %s", GST_PAD_NAME(pad));
+  gst_object_unref(sink);
 }

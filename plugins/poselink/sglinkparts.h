@@ -1,8 +1,10 @@
-// The key side of an srtpdec in the remote link (poselinksrc's pose stream, poselinksink's
-// picture from the cell): srtpdec asks for the key of each SSRC it has not seen (request-key);
-// the keyring gives the link's key to at most kMaxPending SSRCs that have not authenticated a
-// packet yet, and takes it back from one that authenticated nothing within a second, so that a
-// flood of packets with made-up SSRCs cannot grow srtpdec's stream table.
+// The parts both ends of the remote link (poselinksink, poselinksrc) are built of.
+//
+// SgSrtpKeyring: the key side of an srtpdec in the remote link (poselinksrc's pose stream,
+// poselinksink's picture from the cell): srtpdec asks for the key of each SSRC it has not seen
+// (request-key); the keyring gives the link's key to at most kMaxPending SSRCs that have not
+// authenticated a packet yet, and takes it back from one that authenticated nothing within a
+// second, so that a flood of packets with made-up SSRCs cannot grow srtpdec's stream table.
 #pragma once
 
 #include <gst/gst.h>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "link/key_file.h"
+#include "link/link_profile.h"
 
 class SgSrtpKeyring {
  public:
@@ -52,5 +55,16 @@ class SgSrtpKeyring {
 // The SSRC of an RTP (RTCP: RTCP) packet, 0 if too short.
 guint32 sg_packet_ssrc(GstBuffer *buf, gboolean rtcp);
 
-// A new buffer holding KEY, for srtpenc's `key`.
-GstBuffer *sg_srtp_key_buffer(const sg::SrtpKey &key);
+// Makes FACTORY's element NAME and adds it to BIN; when it cannot be made, *MISSING (if still
+// NULL) takes the factory's name (the bin says so as an error at NULL -> READY) and NULL is
+// returned.
+GstElement *sg_link_make(GstBin *bin, gchar **missing, const char *factory, const char *name);
+
+// srtpenc with the link's suite (AES-128 counter mode, HMAC-SHA1-80, RTP and RTCP) and KEY.
+void sg_link_set_srtpenc(GstElement *srtpenc, const sg::SrtpKey &key);
+// netsim as PROFILE says (no delay, loss or duplicates for off / lan).
+void sg_link_set_netsim(GstElement *netsim, const sg::LinkProfile &profile);
+
+// rtpbin's new receive pad PAD (a sender that restarted comes back with a new SSRC): DEPAY
+// follows it, unlinked from the old one. A failure is a warning on OWNER.
+void sg_link_follow(GstElement *owner, GstPad *pad, GstElement *depay);

@@ -1,7 +1,21 @@
-# Sourced by the demos (virtual-cell-demo.sh, remote-demo.sh), inside the namespace where
-# krc4-sim starts: when to engage the robot so that every run engages at the same instant of the
-# rig's trajectory, whenever the pipeline happened to come up.
-#
+# Sourced by the demos (virtual-cell-demo.sh, remote-demo.sh): where the real-time parts run,
+# and, inside the namespace where krc4-sim starts, when to engage the robot so that every run
+# engages at the same instant of the rig's trajectory, whenever the pipeline happened to come up.
+
+# demo_cpus: sets RSI_CPU (rsisink's option), KRC4_CPU and RIG_CPU (krc4-sim's and fake-rig's):
+# the RSI exchange (rsisink's answering thread, krc4-sim) on CPU 0, the fake cameras' sending
+# threads on the last CPU. Their ~230 MB/s through the veths is processed in softirqs that no
+# real-time thread can preempt (measured here: 100 late answers and an RSI stop in 11 s with
+# everything on any CPU, 0-7 late in 17 s apart). Empty on a single CPU.
+demo_cpus() {
+  RSI_CPU= KRC4_CPU= RIG_CPU=
+  if [ "$(nproc)" -ge 2 ]; then
+    RSI_CPU="cpu-affinity=0"
+    KRC4_CPU="--cpu 0"
+    RIG_CPU="--cpu $(( $(nproc) - 1 ))"
+  fi
+}
+
 #   engage_cycle TRUTH_CSV "AT_NS:LABEL ..." MIN_CYCLES
 # prints "CYCLE LABEL NOW_MS": the krc4-sim cycle (4 ms) of the first choice at least MIN_CYCLES
 # away, its label (trajectory time, s) and the trajectory time now (ms); or says why not on
