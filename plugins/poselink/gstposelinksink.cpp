@@ -9,7 +9,8 @@
  *
  * With `clock-port` (the default) the pipeline runs on the gateway's clock: this element
  * provides a GstNetClientClock slaved to poselinksrc's GstNetTimeProvider, and waits up to
- * `clock-timeout` for it to synchronise before going to PAUSED. Each pose then carries its
+ * `clock-timeout` for it to synchronise and settle (its regression's r-squared at 0.999) before
+ * going to PAUSED. Each pose then carries its
  * exposure instant on the one clock that both hosts share (rtpposepay).
  *
  * With `video-port`, it also receives the cell's picture (poselinksrc's `video_sink`: VP8 over
@@ -68,6 +69,12 @@ struct _GstPoseLinkSink {
   gchar *missing;   // an element that could not be made, NULL = all there
   GstClock *clock;  // the net client clock, from READY while clock-port > 0
   GstClock *local;  // this host's monotonic clock, to measure clock-offset
+  // The net clock's statistics come to this bus first (its thread): they say when the clock has
+  // converged, then go on to ours.
+  GstBus *clock_bus;
+  GMutex clock_lock;
+  GCond clock_cond;
+  gboolean clock_converged;  // under clock_lock
   // The cell's picture (video-port > 0): udpsrc -> srtpdec -> rtpbin session 1 -> rtpvp8depay
   // -> video_src, built at NULL -> READY.
   GstElement *video_in, *video_dec, *video_depay;
@@ -224,6 +231,28 @@ static void build_video(GstPoseLinkSink *self, const sg::SrtpKey &key, gint port
   g_object_set(self->rtpbin, "latency", latency, NULL);
 }
 
+// The net clock's statistics (its thread): converged once its regression fits (r-squared); then
+// on to our bus.
+static GstBusSyncReply on_clock_stats(GstBus *, GstMessage *m, gpointer data) {
+  GstPoseLinkSink *self = GST_POSE_LINK_SINK(data);
+  const GstStructure *s = gst_message_get_structure(m);
+  gdouble r2 = 0;
+  gboolean synced = FALSE;
+  if (s && gst_structure_get_double(s, "r-squared", &r2) &&
+      gst_structure_get_boolean(s, "synchronised", &synced) && synced && r2 >= 0.999 && r2 <= 1.0) {
+    g_mutex_lock(&self->clock_lock);
+    self->clock_converged = TRUE;
+    g_cond_broadcast(&self->clock_cond);
+    g_mutex_unlock(&self->clock_lock);
+  }
+  // From the clock still (sg-run keeps each source's latest message: not to hide our stats).
+  if (s)
+    gst_element_post_message(GST_ELEMENT(self),
+                             gst_message_new_element(GST_MESSAGE_SRC(m), gst_structure_copy(s)));
+  gst_message_unref(m);
+  return GST_BUS_DROP;
+}
+
 // Lets go of the net clock. Its statistics go to our bus: unset that first, since the clock's
 // thread lives on (GStreamer shares and caches the internal clock) and would post to a bus
 // that is gone.
@@ -257,12 +286,11 @@ static void configure(GstPoseLinkSink *self) {
       throw sg::Error(sg::ErrorCategory::kConfiguration, "cannot make a network clock client for " +
                                                              clock_address + ":" +
                                                              std::to_string(clock_port));
-    GstBus *bus = gst_element_get_bus(GST_ELEMENT(self));
-    if (bus) {
-      g_object_set(c, "bus", bus, NULL);  // its gst-netclock-statistics messages
-      gst_object_unref(bus);
-    }
     drop_clock(self);
+    g_mutex_lock(&self->clock_lock);
+    self->clock_converged = FALSE;
+    g_mutex_unlock(&self->clock_lock);
+    g_object_set(c, "bus", self->clock_bus, NULL);  // its gst-netclock-statistics messages
     gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), GST_OBJECT(c));
     gst_object_unref(c);
     // The parent bin chose its clock when we were added, before this one existed: tell it.
@@ -313,6 +341,21 @@ static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element,
                            clock_port));
         return GST_STATE_CHANGE_FAILURE;
       }
+      // Synchronised is its first answer; its rate and offset settle over the next second or
+      // two (the first offsets were 0.1-0.8 ms off, then 5-30 us): poses are stamped with it,
+      // so wait for that too, within the same timeout.
+      const gint64 end = g_get_monotonic_time() + gint64(timeout_ms) * 1000;
+      g_mutex_lock(&self->clock_lock);
+      while (!self->clock_converged)
+        if (!g_cond_wait_until(&self->clock_cond, &self->clock_lock, end)) break;
+      const gboolean converged = self->clock_converged;
+      g_mutex_unlock(&self->clock_lock);
+      if (!converged)
+        GST_ELEMENT_WARNING(self, RESOURCE, READ,
+                            ("the gateway's clock at %s:%d did not settle within %u ms",
+                             address.c_str(), clock_port, timeout_ms),
+                            ("its answers vary too much (a loaded or lossy path): the poses' "
+                             "exposure instants are less exact; see clock-offset"));
     }
   }
   const GstStateChangeReturn ret =
@@ -441,6 +484,9 @@ static void gst_pose_link_sink_finalize(GObject *object) {
   g_free(self->missing);
   drop_clock(self);
   gst_object_unref(self->local);
+  gst_object_unref(self->clock_bus);
+  g_mutex_clear(&self->clock_lock);
+  g_cond_clear(&self->clock_cond);
   delete self->keyring;
   G_OBJECT_CLASS(gst_pose_link_sink_parent_class)->finalize(object);
 }
@@ -533,6 +579,11 @@ static void gst_pose_link_sink_init(GstPoseLinkSink *self) {
   self->video_latency_ms = DEFAULT_VIDEO_LATENCY_MS;
   self->video_in = self->video_dec = self->video_depay = NULL;
   self->keyring = new SgSrtpKeyring;
+  self->clock_bus = gst_bus_new();
+  gst_bus_set_sync_handler(self->clock_bus, on_clock_stats, self, NULL);
+  g_mutex_init(&self->clock_lock);
+  g_cond_init(&self->clock_cond);
+  self->clock_converged = FALSE;
   self->sent = 0;
   self->last_post = GST_CLOCK_TIME_NONE;
   self->max_offset = 0;
