@@ -209,6 +209,30 @@ GST_START_TEST(test_picture_back_to_the_station) {
 }
 GST_END_TEST;
 
+// The station restarts (a crash, a new run): it comes back with a new SSRC, the gateway follows
+// it, and the silence between counts as an outage (rsisink then waits for a fresh engage).
+GST_START_TEST(test_station_restart_is_followed) {
+  const int port = FreePortPair(), clock_port = FreePortPair();
+  const std::string key = KeyFile(kKey);
+  Gateway g(port, clock_port, key);
+  for (int run = 0; run < 2; ++run) {
+    Operator op(port, clock_port, key);
+    for (int i = 0; i < 20; ++i) {
+      op.Push(100 * run + i, i);
+      g_usleep(10000);
+    }
+    g_usleep(300000);  // beyond link-timeout (200 ms)
+  }
+  const std::vector<Received> got = Drain(&g, 2000);
+  int first = 0, second = 0;
+  for (const Received &r : got) (r.pose.sequence < 100 ? first : second)++;
+  ck_assert_msg(first >= 18 && second >= 18, "%d poses of the first run, %d of the second", first,
+                second);
+  ck_assert_uint_eq(g.Stat("senders"), 2);
+  ck_assert_uint_eq(g.Stat("outages"), 1);
+}
+GST_END_TEST;
+
 // A key file that others can read is refused by both ends, with the fix in the message.
 GST_START_TEST(test_readable_key_file_is_refused) {
   const std::string key = KeyFile(kKey, 0644);
@@ -236,6 +260,7 @@ static Suite *poselinksrc_suite(void) {
   tcase_add_test(tc, test_exposure_survives_the_wan);
   tcase_add_test(tc, test_forged_replayed_tampered_are_dropped);
   tcase_add_test(tc, test_picture_back_to_the_station);
+  tcase_add_test(tc, test_station_restart_is_followed);
   tcase_add_test(tc, test_readable_key_file_is_refused);
   return s;
 }
