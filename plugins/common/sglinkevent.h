@@ -2,7 +2,7 @@
 // stream, before the first pose after the link was silent for longer than its link-timeout; the
 // elements between pass it on (serialized custom events are forwarded by default), rsisink stops
 // following on it, so that the robot follows again only after a fresh engage. A
-// GST_EVENT_CUSTOM_DOWNSTREAM whose structure is
+// GST_EVENT_CUSTOM_DOWNSTREAM_STICKY (leaky queues keep sticky events) whose structure is
 //   sensorguide/link-restored, silence-ms=(double)MS
 #pragma once
 

@@ -135,6 +135,36 @@ GST_START_TEST(test_outage_sends_link_restored) {
 }
 GST_END_TEST;
 
+// The event gets through a leaky queue that is full and drops (the gateway's queue of two before
+// posefilter): a plain custom event was dropped with the buffers, the sticky one is not.
+GST_START_TEST(test_link_restored_survives_a_leaky_queue) {
+  GstHarness *h = gst_harness_new_parse("queue max-size-buffers=2 leaky=downstream");
+  gst_harness_set_src_caps_str(h, "application/x-marker-pose");
+  GstElement *q = gst_harness_find_element(h, "queue");
+  GstPad *out = gst_element_get_static_pad(q, "src");
+  const gulong block =
+      gst_pad_add_probe(out, GST_PAD_PROBE_TYPE_BLOCK_DOWNSTREAM, nullptr, nullptr, nullptr);
+  ck_assert(gst_harness_push_event(h, sg_link_restored_event_new(700)));
+  for (int i = 0; i < 6; ++i) {
+    GstBuffer *b = gst_buffer_new_allocate(nullptr, 8, nullptr);
+    GST_BUFFER_PTS(b) = i * GST_MSECOND;
+    ck_assert_int_eq(gst_harness_push(h, b), GST_FLOW_OK);
+  }
+  gst_pad_remove_probe(out, block);
+  for (int i = 0; i < 2; ++i) gst_buffer_unref(gst_harness_pull(h));  // the two it kept
+  bool restored = false;
+  while (GstEvent *e = gst_harness_try_pull_event(h)) {
+    double ms = 0;
+    restored = restored || sg_link_restored_event_parse(e, &ms);
+    gst_event_unref(e);
+  }
+  ck_assert_msg(restored, "the leaky queue dropped the link-restored event");
+  gst_object_unref(out);
+  gst_object_unref(q);
+  gst_harness_teardown(h);
+}
+GST_END_TEST;
+
 GST_START_TEST(test_round_trip_through_the_payloader) {
   GstHarness *h = gst_harness_new_parse("rtpposepay ! rtpposedepay");
   gst_harness_set_src_caps_str(h, "application/x-pose-state,framerate=25/1");
@@ -171,6 +201,7 @@ static Suite *rtpposedepay_suite(void) {
   tcase_add_test(tc, test_exposure_becomes_running_time);
   tcase_add_test(tc, test_order_loss_and_malformed);
   tcase_add_test(tc, test_outage_sends_link_restored);
+  tcase_add_test(tc, test_link_restored_survives_a_leaky_queue);
   tcase_add_test(tc, test_round_trip_through_the_payloader);
   return s;
 }
