@@ -40,13 +40,9 @@ if [ "$(id -u)" != 0 ]; then
   echo "remote-demo: needs root: the operator, the cell and the controller each get a network namespace" >&2
   exit 2
 fi
-# As in the virtual cell demo (which says why): the figure-eight, engaged at its centre crossing,
-# the marker hidden for 1 s.
-TRAJECTORY=figure8:period=7,ax=120,ay=70,az=30,rot=15
-ENGAGE_CHOICES="10.5 17.5"
-HIDE_AT=19.6
-to_ns() { awk -v s="$1" 'BEGIN { printf "%.0f", s * 1e9 }'; }
-ENGAGE_LIST=$(for e in $ENGAGE_CHOICES; do printf '%s:%s ' "$(to_ns "$e")" "$e"; done)
+# The virtual cell demo's scene (scripts/lib/demo.sh says why): the figure-eight, engaged at its
+# centre crossing, the marker hidden for 1 s.
+. scripts/lib/demo.sh
 # The link cut (trajectory time, s) for each engage choice; the re-engage 7.3 s later.
 declare -A CUT_AT=([10.5]=11.3 [17.5]=18.3)
 # The profile's mean one-way delay (lib/link/link_profile.h), for the following error at it.
@@ -54,17 +50,11 @@ declare -A ONE_WAY=([off]=0 [lan]=0 [metro]=5 [wan]=25)
 ONE_WAY_MS=${ONE_WAY[$WAN]}
 REENGAGE_AFTER=7.3
 
-if [ ! -x "$BUILD/tools/sg-run/sg-run" ] || [ ! -x "$BUILD/tools/krc4-sim/krc4-sim" ]; then
-  [ -d "$BUILD" ] || meson setup "$BUILD"
-  ninja -C "$BUILD" -j2
-fi
-export GST_PLUGIN_PATH=$BUILD/plugins
-export GST_REGISTRY=$BUILD/demo-registry.bin
+demo_build
 rm -rf "$OUT"
 mkdir -p "$OUT/gateway"
 # The link's key: made here for the demo; on real hosts, once, copied to both (docs/remote.md).
 (umask 077 && head -c 30 /dev/urandom | od -An -tx1 -v | tr -d ' \n' > "$OUT/link.key")
-. scripts/lib/demo.sh
 demo_cpus
 
 cat > "$OUT/hosts.sh" <<INNER

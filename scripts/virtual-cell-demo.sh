@@ -32,26 +32,9 @@ BUILD=${BUILD:-$ROOT/build}
 OUT=${OUT:-/tmp/sensorguide-demo}
 LINK_RATE=${LINK_RATE:-off}
 RIG_OPTIONS=${RIG_OPTIONS:-}
-# Trajectory time (s): the figure-eight (period 7 s) crosses its centre at 3.5 + 7 k s. The robot
-# engages at the first of 10.5 s and 17.5 s that leaves krc4-sim 2 s (a loaded host brings the
-# pipeline up late); the hide is 9.1 or 2.1 s later, the same phase either way, so the hand's path
-# keeps >= 67 mm of margin in the box before and after the re-anchor. The run ends 17 s after
-# engage. rot=15: the hand turns up to ~23 deg from its engage orientation, inside rsisink's
-# 30 deg rotation cone with margin (at rot=20 it reached 30.6 deg and the cone cut the rotation
-# in 19 % of the engaged cycles).
-TRAJECTORY=figure8:period=7,ax=120,ay=70,az=30,rot=15
-ENGAGE_CHOICES="10.5 17.5"
-HIDE_AT=19.6
-RUN_AFTER_ENGAGE=17
-to_ns() { awk -v s="$1" 'BEGIN { printf "%.0f", s * 1e9 }'; }
-ENGAGE_LIST=$(for e in $ENGAGE_CHOICES; do printf '%s:%s ' "$(to_ns "$e")" "$e"; done)
-
-if [ ! -x "$BUILD/tools/sg-run/sg-run" ] || [ ! -x "$BUILD/tools/krc4-sim/krc4-sim" ]; then
-  [ -d "$BUILD" ] || meson setup "$BUILD"
-  ninja -C "$BUILD" -j2
-fi
-export GST_PLUGIN_PATH=$BUILD/plugins
-export GST_REGISTRY=$BUILD/demo-registry.bin
+. scripts/lib/demo.sh  # the scene (TRAJECTORY, ENGAGE_CHOICES, HIDE_AT), engage and waits
+RUN_AFTER_ENGAGE=17  # the run ends 17 s after engage
+demo_build
 rm -rf "$OUT"
 mkdir -p "$OUT"
 # rsisink's per-cycle log of the limits, if this rsisink has it.
@@ -61,7 +44,6 @@ RSI_OPTIONS=
 if gst-inspect-1.0 rsisink 2>/dev/null | grep -c 'cycle-log' >/dev/null; then
   RSI_OPTIONS="cycle-log=$OUT/cycles.csv"
 fi
-. scripts/lib/demo.sh
 demo_cpus
 RSI_OPTIONS="$RSI_OPTIONS $RSI_CPU"
 

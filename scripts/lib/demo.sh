@@ -2,6 +2,30 @@
 # and, inside the namespace where krc4-sim starts, when to engage the robot so that every run
 # engages at the same instant of the rig's trajectory, whenever the pipeline happened to come up.
 
+# The scene both demos show. Trajectory time (s): the figure-eight (period 7 s) crosses its
+# centre at 3.5 + 7 k s. The robot engages at the first of 10.5 s and 17.5 s that leaves krc4-sim
+# 2 s (a loaded host brings the pipeline up late); the hide is 9.1 or 2.1 s later, the same phase
+# either way, so the hand's path keeps >= 67 mm of margin in the box before and after the
+# re-anchor. rot=15: the hand turns up to ~23 deg from its engage orientation, inside rsisink's
+# 30 deg rotation cone with margin (at rot=20 it reached 30.6 deg and the cone cut the rotation
+# in 19 % of the engaged cycles). ENGAGE_LIST: "AT_NS:LABEL ..." for engage_cycle.
+TRAJECTORY=figure8:period=7,ax=120,ay=70,az=30,rot=15
+ENGAGE_CHOICES="10.5 17.5"
+HIDE_AT=19.6
+to_ns() { awk -v s="$1" 'BEGIN { printf "%.0f", s * 1e9 }'; }
+ENGAGE_LIST=$(for e in $ENGAGE_CHOICES; do printf '%s:%s ' "$(to_ns "$e")" "$e"; done)
+
+# demo_build: builds the tools if they are missing (into BUILD) and points GStreamer at the
+# plugins, with a registry of the demos' own.
+demo_build() {
+  if [ ! -x "$BUILD/tools/sg-run/sg-run" ] || [ ! -x "$BUILD/tools/krc4-sim/krc4-sim" ]; then
+    [ -d "$BUILD" ] || meson setup "$BUILD"
+    ninja -C "$BUILD" -j2
+  fi
+  export GST_PLUGIN_PATH=$BUILD/plugins
+  export GST_REGISTRY=$BUILD/demo-registry.bin
+}
+
 # demo_cpus: sets RSI_CPU (rsisink's option), KRC4_CPU and RIG_CPU (krc4-sim's and fake-rig's):
 # the RSI exchange (rsisink's answering thread, krc4-sim) on CPU 0, the fake cameras' sending
 # threads on the last CPU. Their ~230 MB/s through the veths is processed in softirqs that no
