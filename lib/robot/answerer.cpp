@@ -631,6 +631,13 @@ void RsiAnswerer::Answer(const RsiTelegram& tel, const void* addr, int64_t rx_re
   const GuidanceState state = guidance_.state();
   stats_.state = state;
   stats_.correction = k;
+  if (capture_on_) {
+    bool all = true;
+    for (int i = 0; i < 6; ++i) all = all && tel.values.present[capture_[i]];
+    if (all)
+      for (int i = 0; i < 6; ++i) stats_.actual[i] = tel.values.num[capture_[i]];
+    stats_.has_actual = stats_.has_actual || all;
+  }
   const uint32_t limits = guidance_.last_limits() & ~uint32_t{kLimitNonFiniteInput};
   if (limits) {
     ++stats_.limited;

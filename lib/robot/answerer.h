@@ -111,6 +111,10 @@ struct AnswerStats {
   bool realtime = false;  // SCHED_FIFO was granted
   GuidanceState state = GuidanceState::kDisengaged;
   RKorr correction;  // last RKorr sent
+  // The robot's actual pose from the latest telegram (capture_send, e.g. RIst: X, Y, Z mm, A, B,
+  // C deg), when it carried all six.
+  bool has_actual = false;
+  std::array<double, 6> actual{};
 
   bool memory_locked = false;  // mlockall succeeded
   int cpu = -1;                // CPU the answering thread is pinned to, -1 = not pinned

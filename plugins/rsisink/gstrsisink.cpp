@@ -41,7 +41,9 @@
  * answer-p99-us, answer-p999-us, answer-p9999-us, answer-max-us; its parts: wake-max-us (kernel
  * receive to read by the thread), pose-fetch-max-us. Also cycle-ms (the controller's cycle),
  * last-ipoc, realtime (SCHED_FIFO granted), memory-locked, cpu (the CPU the thread is pinned to,
- * -1 = any), state (as the `state` property) and the last correction x, y, z (mm), a, b, c (deg).
+ * -1 = any), state (as the `state` property) and the last correction x, y, z (mm), a, b, c (deg);
+ * with `actual-input`, the robot's actual pose from the latest telegram: actual-x, actual-y,
+ * actual-z (mm), actual-a, actual-b, actual-c (deg).
  * `cycle-log` writes every answered cycle to CSV.
  *
  * Each late answer is counted once more by cause: late-host when most of its time passed before
@@ -143,6 +145,7 @@ enum {
   PROP_MAX_ANGULAR_JERK,
   PROP_TRACKING_BANDWIDTH,
   PROP_CYCLE_LOG,
+  PROP_ACTUAL_INPUT,
   PROP_STALE_TIMEOUT,
   PROP_LEAD_TIME,
   PROP_ENGAGED,
@@ -266,6 +269,7 @@ static const StringProp kStringProps[] = {
     {PROP_ENGAGE_INPUT, &sg::AnswererSettings::engage_input},
     {PROP_STATUS_OUTPUT, &sg::AnswererSettings::status_output},
     {PROP_CYCLE_LOG, &sg::AnswererSettings::cycle_log},
+    {PROP_ACTUAL_INPUT, &sg::AnswererSettings::capture_send},
 };
 
 // Read-only statistics: counters and answer-time figures.
@@ -446,6 +450,11 @@ static GstStructure *gst_rsi_sink_stats_structure(const sg::AnswerStats &st) {
                     "sink-p99-us", G_TYPE_DOUBLE, st.sink_p99_us, "sink-p9999-us", G_TYPE_DOUBLE,
                     st.sink_p9999_us, "sink-max-us", G_TYPE_DOUBLE, st.sink_max_us, "memory-locked",
                     G_TYPE_BOOLEAN, st.memory_locked, "cpu", G_TYPE_INT, st.cpu, NULL);
+  if (st.has_actual) {
+    static const char *const kActual[6] = {"actual-x", "actual-y", "actual-z",
+                                           "actual-a", "actual-b", "actual-c"};
+    for (int i = 0; i < 6; ++i) gst_structure_set(s, kActual[i], G_TYPE_DOUBLE, st.actual[i], NULL);
+  }
   for (int r = 1; r < sg::kRsiRejectCount; ++r) {
     std::string key = std::string("rejected-") + sg::RsiRejectName(sg::RsiReject(r));
     gst_structure_set(s, key.c_str(), G_TYPE_UINT64, st.rejected_by[r], NULL);
@@ -766,6 +775,13 @@ static void gst_rsi_sink_class_init(GstRsiSinkClass *klass) {
                           "CSV written once per answered cycle (ipoc, mono_ns, state, limits "
                           "bitmask, absolute correction x,y,z mm a,b,c deg, target tx,ty,tz mm), "
                           "off the answering thread; empty = none",
+                          "", rw_ready));
+  g_object_class_install_property(
+      gobject_class, PROP_ACTUAL_INPUT,
+      g_param_spec_string("actual-input", "Actual input",
+                          "Key of a Cartesian <Rob> field (SEND section, e.g. \"RIst\") with the "
+                          "robot's actual pose, reported in the stats (actual-x .. actual-c, mm, "
+                          "deg); empty = none; the configuration must send it",
                           "", rw_ready));
   g_object_class_install_property(
       gobject_class, PROP_ENGAGED,

@@ -9,9 +9,11 @@
  * instant the frame was drawn on the pipeline clock (the clock the two hosts share), which
  * timecodelatency at the station reads back: glass-to-glass latency.
  *
- * The robot's pose is the correction of the rsisink named by `robot` in the same pipeline (its
- * `stats`: x, y, z and state), read at each frame; that is the commanded correction, about the
- * robot model's 44 ms ahead of the robot's actual pose. A real cell points a camera at the tool
+ * The robot's pose is read at each frame from the `stats` of the rsisink named by `robot` in the
+ * same pipeline: its actual pose (actual-x, actual-y, actual-z: the controller's RIst, with
+ * rsisink's `actual-input`), drawn as its displacement from where it stood without a correction;
+ * without it, the commanded correction (x, y, z; about the robot model's 44 ms ahead of the
+ * actual pose). The state says whether it follows. A real cell points a camera at the tool
  * instead (v4l2src, aravissrc) and needs no cellviewsrc.
  *
  * Engine: lib/render/cell_view.h; tests: tests/elements/test_cellviewsrc.cpp.
@@ -48,6 +50,8 @@ struct _GstCellViewSrc {
   gchar *robot;               // property, under the object lock
   GstElement *rsisink;        // found at the first frame, NULL = none (yet)
   sg::CellViewLayout layout;  // its workspace box
+  gboolean have_home;         // the robot's pose without a correction, from its actual pose
+  double home[3];
   gboolean warned;
   GstClockID wait;  // the frame's clock wait, under the object lock (unlock cancels it)
   gboolean flushing;
@@ -131,6 +135,7 @@ static gboolean gst_cell_view_src_unlock_stop(GstBaseSrc *src) {
 static gboolean gst_cell_view_src_start(GstBaseSrc *src) {
   GstCellViewSrc *self = GST_CELL_VIEW_SRC(src);
   self->frame = 0;
+  self->have_home = FALSE;
   self->warned = FALSE;
   return TRUE;
 }
@@ -183,9 +188,30 @@ static GstFlowReturn gst_cell_view_src_fill(GstPushSrc *psrc, GstBuffer *buffer)
     GstStructure *s = NULL;
     g_object_get(self->rsisink, "stats", &s, NULL);
     if (s) {
-      gst_structure_get_double(s, "x", &f.x_mm);
-      gst_structure_get_double(s, "y", &f.y_mm);
-      gst_structure_get_double(s, "z", &f.z_mm);
+      // The robot's actual pose when rsisink has it (actual-input), else its correction. Both
+      // are the robot's displacement: the actual pose relative to where it started.
+      double ax, ay, az;
+      if (gst_structure_get_double(s, "actual-x", &ax) &&
+          gst_structure_get_double(s, "actual-y", &ay) &&
+          gst_structure_get_double(s, "actual-z", &az)) {
+        if (!self->have_home) {  // where the robot stood without a correction
+          double cx = 0, cy = 0, cz = 0;
+          gst_structure_get_double(s, "x", &cx);
+          gst_structure_get_double(s, "y", &cy);
+          gst_structure_get_double(s, "z", &cz);
+          self->home[0] = ax - cx;
+          self->home[1] = ay - cy;
+          self->home[2] = az - cz;
+          self->have_home = TRUE;
+        }
+        f.x_mm = ax - self->home[0];
+        f.y_mm = ay - self->home[1];
+        f.z_mm = az - self->home[2];
+      } else {
+        gst_structure_get_double(s, "x", &f.x_mm);
+        gst_structure_get_double(s, "y", &f.y_mm);
+        gst_structure_get_double(s, "z", &f.z_mm);
+      }
       const gchar *state = gst_structure_get_string(s, "state");
       f.following = g_strcmp0(state, "tracking") == 0;
       char caption[128];
@@ -293,6 +319,7 @@ static void gst_cell_view_src_init(GstCellViewSrc *self) {
   self->wait = NULL;
   self->flushing = FALSE;
   self->layout = sg::CellViewLayout{};
+  self->have_home = FALSE;
   gst_base_src_set_live(GST_BASE_SRC(self), TRUE);
   gst_base_src_set_format(GST_BASE_SRC(self), GST_FORMAT_TIME);
 }

@@ -294,6 +294,31 @@ GST_START_TEST(test_link_outage_needs_a_fresh_engage) {
 }
 GST_END_TEST;
 
+// With actual-input, the robot's actual pose of the latest telegram is in the stats (the cell's
+// picture draws it); without, it is not.
+GST_START_TEST(test_actual_pose_in_stats) {
+  for (const char* input : {"RIst", ""}) {
+    GstHarness* h = NewSink();
+    g_object_set(h->element, "actual-input", input, NULL);
+    gst_harness_play(h);
+    LoopbackController c(Config(), BoundPort(h));
+    Cycle(c, 40, "RIst.Y", 42.5);
+    GstStructure* st = nullptr;
+    g_object_get(h->element, "stats", &st, NULL);
+    double y = 0;
+    const gboolean has = gst_structure_get_double(st, "actual-y", &y);
+    gst_structure_free(st);
+    if (*input) {
+      ck_assert(has);
+      SG_ASSERT_NEAR(y, 42.5, 1e-9);
+    } else {
+      ck_assert(!has);
+    }
+    gst_harness_teardown(h);
+  }
+}
+GST_END_TEST;
+
 GST_START_TEST(test_relative_mode) {
   GstHarness* h = NewSink();
   const std::string rel = SgSourcePath("rsi/sensorguide-relative.xml");
@@ -667,6 +692,7 @@ static Suite* rsisink_suite(void) {
   tcase_add_test(tc, test_stale_pose_halts_and_answers_continue);
   tcase_add_test(tc, test_engage_by_signal_property_and_input);
   tcase_add_test(tc, test_link_outage_needs_a_fresh_engage);
+  tcase_add_test(tc, test_actual_pose_in_stats);
   tcase_add_test(tc, test_relative_mode);
   tcase_add_test(tc, test_bad_telegrams_never_move_the_robot);
   tcase_add_test(tc, test_statistics_and_ipoc_gaps);
