@@ -6,6 +6,7 @@ area_sources = files(
   'latency_log.cpp',
   'csv.cpp',
   'observation_csv.cpp',
+  'percentile.cpp',
   'pose_csv.cpp',
   'data_path.cpp',
   'udp_recv.cpp',

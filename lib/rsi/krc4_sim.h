@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "core/percentile.h"  // Percentile, for the summary's figures
 #include "rsi/robot_model.h"
 #include "rsi/rsi_config.h"
 #include "rsi/telegram.h"
@@ -171,7 +172,4 @@ void ReadRsiContextEthernet(const std::string& path, int* precision, int* timeou
 
 // Readable multi-line summary; key=value lines for scripts with `machine`.
 std::string FormatKrc4SimSummary(const Krc4SimOptions& o, const Krc4SimResult& r, bool machine);
-// p in 0..100 of an unsorted sample (copy sorted inside); NaN for an empty sample.
-double Percentile(std::vector<double> v, double p);
-
 }  // namespace sg

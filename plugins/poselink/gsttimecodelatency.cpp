@@ -28,9 +28,9 @@
 
 #include <gst/video/video.h>
 
-#include <algorithm>
 #include <vector>
 
+#include "core/percentile.h"
 #include "render/cell_view.h"
 
 GST_DEBUG_CATEGORY_STATIC(gst_time_code_latency_debug);
@@ -57,24 +57,16 @@ static GstStaticPadTemplate sink_template =
 static GstStaticPadTemplate src_template =
     GST_STATIC_PAD_TEMPLATE("src", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS(CAPS));
 
-static double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
-
 static GstStructure *make_stats(GstTimeCodeLatency *self) {
   GST_OBJECT_LOCK(self);
   const std::vector<double> v = *self->latency_ms;
   const guint64 unreadable = self->unreadable;
   GST_OBJECT_UNLOCK(self);
-  const double max = v.empty() ? 0 : *std::max_element(v.begin(), v.end());
+  auto at = [&v](double p) { return v.empty() ? 0.0 : sg::Percentile(v, p); };
   return gst_structure_new("timecodelatency-stats", "frames", G_TYPE_UINT64,
                            static_cast<guint64>(v.size()), "unreadable", G_TYPE_UINT64, unreadable,
-                           "latency-p50-ms", G_TYPE_DOUBLE, Quantile(v, 0.5), "latency-p95-ms",
-                           G_TYPE_DOUBLE, Quantile(v, 0.95), "latency-max-ms", G_TYPE_DOUBLE, max,
-                           NULL);
+                           "latency-p50-ms", G_TYPE_DOUBLE, at(50), "latency-p95-ms", G_TYPE_DOUBLE,
+                           at(95), "latency-max-ms", G_TYPE_DOUBLE, at(100), NULL);
 }
 
 static gboolean gst_time_code_latency_set_caps(GstBaseTransform *trans, GstCaps *in, GstCaps *) {
