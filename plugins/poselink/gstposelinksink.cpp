@@ -262,12 +262,17 @@ static void drop_clock(GstPoseLinkSink *self) {
   gst_object_replace(reinterpret_cast<GstObject **>(&self->clock), NULL);
 }
 
+// Where the gateway's clock is: clock-address, or else host. Under the object lock.
+static std::string clock_address(GstPoseLinkSink *self) {
+  if (self->clock_address && *self->clock_address) return self->clock_address;
+  return self->host ? self->host : "";
+}
+
 static void configure(GstPoseLinkSink *self) {
   GST_OBJECT_LOCK(self);
   const std::string host = self->host ? self->host : "",
                     key_file = self->key_file ? self->key_file : "";
-  const std::string clock_address =
-      self->clock_address && *self->clock_address ? self->clock_address : host;
+  const std::string clock_at = clock_address(self);
   const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
   const gint port = self->port, clock_port = self->clock_port, video_port = self->video_port;
   const guint video_latency = self->video_latency_ms;
@@ -281,11 +286,11 @@ static void configure(GstPoseLinkSink *self) {
   g_object_set(self->rtcp_out, "host", host.c_str(), "port", port + 1, NULL);
   sg_link_set_netsim(self->netsim, profile);
   if (clock_port > 0) {
-    GstClock *c = gst_net_client_clock_new("poselink-clock", clock_address.c_str(), clock_port, 0);
+    GstClock *c = gst_net_client_clock_new("poselink-clock", clock_at.c_str(), clock_port, 0);
     if (!c)
-      throw sg::Error(sg::ErrorCategory::kConfiguration, "cannot make a network clock client for " +
-                                                             clock_address + ":" +
-                                                             std::to_string(clock_port));
+      throw sg::Error(
+          sg::ErrorCategory::kConfiguration,
+          "cannot make a network clock client for " + clock_at + ":" + std::to_string(clock_port));
     drop_clock(self);
     g_mutex_lock(&self->clock_lock);
     self->clock_converged = FALSE;
@@ -302,18 +307,13 @@ static void configure(GstPoseLinkSink *self) {
     GST_OBJECT_FLAG_UNSET(self, GST_ELEMENT_FLAG_PROVIDE_CLOCK);
   }
   GST_INFO_OBJECT(self, "to %s:%d (RTCP %d), clock %s:%d, emulation %s", host.c_str(), port,
-                  port + 1, clock_address.c_str(), clock_port, emulation.c_str());
+                  port + 1, clock_at.c_str(), clock_port, emulation.c_str());
 }
 
 static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element, GstStateChange t) {
   GstPoseLinkSink *self = GST_POSE_LINK_SINK(element);
   if (t == GST_STATE_CHANGE_NULL_TO_READY) {
-    if (self->missing) {
-      GST_ELEMENT_ERROR(self, CORE, MISSING_PLUGIN, ("element '%s' is missing", self->missing),
-                        ("install gstreamer1.0-plugins-bad (srtp, netsim) and "
-                         "gstreamer1.0-plugins-good (rtpmanager, udp)"));
-      return GST_STATE_CHANGE_FAILURE;
-    }
+    if (!sg_link_check_made(element, self->missing)) return GST_STATE_CHANGE_FAILURE;
     if (!SG_TRY_ELEMENT(self, configure(self))) return GST_STATE_CHANGE_FAILURE;
   }
   if (t == GST_STATE_CHANGE_READY_TO_PAUSED) {
@@ -326,9 +326,7 @@ static GstStateChangeReturn gst_pose_link_sink_change_state(GstElement *element,
     if (self->clock) {
       GST_OBJECT_LOCK(self);
       const guint timeout_ms = self->clock_timeout_ms;
-      const std::string address = self->clock_address && *self->clock_address
-                                      ? self->clock_address
-                                      : (self->host ? self->host : "");
+      const std::string address = clock_address(self);
       const gint clock_port = self->clock_port;
       GST_OBJECT_UNLOCK(self);
       if (!gst_clock_wait_for_sync(self->clock, timeout_ms * GST_MSECOND)) {

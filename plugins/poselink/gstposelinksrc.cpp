@@ -86,9 +86,14 @@ struct LinkState {
       Settle();
       ++in;
     }
-    // The last packet's fate, once nothing is in flight (at the next packet, or at EOS).
+    // The previous packet's fate, now that the next one is here.
     void Settle() {
       if (in > 0 && out == out_at_last_in) ++rejected;
+      out_at_last_in = out;
+    }
+    // At EOS nothing is in flight: whatever did not come out was dropped.
+    void Final() {
+      rejected = in - out;
       out_at_last_in = out;
     }
   } rtp, rtcp;
@@ -233,8 +238,8 @@ static GstPadProbeReturn on_eos(GstPad *, GstPadProbeInfo *info, gpointer data) 
   {
     LinkState *st = self->state;
     std::lock_guard<std::mutex> lock(st->mutex);
-    for (LinkState::Count *c : {&st->rtp, &st->rtcp})
-      if (c->in > 0 && c->out == c->out_at_last_in && c->in > c->out + c->rejected) c->Settle();
+    st->rtp.Final();
+    st->rtcp.Final();
   }
   gst_element_post_message(GST_ELEMENT(self),
                            gst_message_new_element(GST_OBJECT(self), make_stats(self)));
@@ -255,13 +260,11 @@ static void configure(GstPoseLinkSrc *self) {
   GST_OBJECT_LOCK(self);
   const std::string address = self->address ? self->address : DEFAULT_ADDRESS;
   const std::string key_file = self->key_file ? self->key_file : "";
+  const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
   const gint port = self->port;
   const guint latency = self->latency_ms;
   GST_OBJECT_UNLOCK(self);
   self->key = sg::LoadKeyFile(key_file);
-  GST_OBJECT_LOCK(self);
-  const std::string emulation = self->emulation ? self->emulation : DEFAULT_EMULATION;
-  GST_OBJECT_UNLOCK(self);
   sg::LinkProfileByName(emulation);  // an unknown profile is an error now, not at video_sink
   self->state->keyring.SetKey(self->key);
   configure_video(self);
@@ -302,12 +305,7 @@ static gboolean gst_pose_link_src_set_clock(GstElement *element, GstClock *clock
 static GstStateChangeReturn gst_pose_link_src_change_state(GstElement *element, GstStateChange t) {
   GstPoseLinkSrc *self = GST_POSE_LINK_SRC(element);
   if (t == GST_STATE_CHANGE_NULL_TO_READY) {
-    if (self->missing) {
-      GST_ELEMENT_ERROR(self, CORE, MISSING_PLUGIN, ("element '%s' is missing", self->missing),
-                        ("install gstreamer1.0-plugins-bad (srtp) and "
-                         "gstreamer1.0-plugins-good (rtpmanager, udp)"));
-      return GST_STATE_CHANGE_FAILURE;
-    }
+    if (!sg_link_check_made(element, self->missing)) return GST_STATE_CHANGE_FAILURE;
     if (!SG_TRY_ELEMENT(self, configure(self))) return GST_STATE_CHANGE_FAILURE;
   }
   if (t == GST_STATE_CHANGE_READY_TO_PAUSED) {

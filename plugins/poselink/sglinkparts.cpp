@@ -118,6 +118,14 @@ GstElement *sg_link_make(GstBin *bin, gchar **missing, const char *factory, cons
   return e;
 }
 
+gboolean sg_link_check_made(GstElement *bin, const gchar *missing) {
+  if (!missing) return TRUE;
+  GST_ELEMENT_ERROR(bin, CORE, MISSING_PLUGIN, ("element '%s' is missing", missing),
+                    ("install gstreamer1.0-plugins-bad (srtp, netsim) and "
+                     "gstreamer1.0-plugins-good (rtpmanager, rtp, udp, vpx)"));
+  return FALSE;
+}
+
 void sg_link_set_srtpenc(GstElement *srtpenc, const sg::SrtpKey &key) {
   GstBuffer *kb = gst_buffer_new_memdup(key.data(), key.size());
   g_object_set(srtpenc, "rtp-cipher", 1 /* aes-128-icm */, "rtp-auth", 2 /* hmac-sha1-80 */,

@@ -60,6 +60,10 @@ guint32 sg_packet_ssrc(GstBuffer *buf, gboolean rtcp);
 // returned.
 GstElement *sg_link_make(GstBin *bin, gchar **missing, const char *factory, const char *name);
 
+// FALSE, after an element error on BIN that names MISSING and the packages to install, when an
+// inner element could not be made (sg_link_make); TRUE when MISSING is NULL. For NULL -> READY.
+gboolean sg_link_check_made(GstElement *bin, const gchar *missing);
+
 // srtpenc with the link's suite (AES-128 counter mode, HMAC-SHA1-80, RTP and RTCP) and KEY.
 void sg_link_set_srtpenc(GstElement *srtpenc, const sg::SrtpKey &key);
 // netsim as PROFILE says (no delay, loss or duplicates for off / lan).

@@ -52,7 +52,7 @@ struct _GstCellViewSrc {
   sg::CellViewLayout layout;  // its workspace box
   gboolean have_home;         // the robot's pose without a correction, from its actual pose
   double home[3];
-  gboolean warned;
+  gboolean warned;  // no rsisink was found (said once, not looked for again)
   GstClockID wait;  // the frame's clock wait, under the object lock (unlock cancels it)
   gboolean flushing;
 };
@@ -179,7 +179,8 @@ static GstFlowReturn gst_cell_view_src_fill(GstPushSrc *psrc, GstBuffer *buffer)
   }
   const GstClockTime pts = n * period;
   sg::CellViewFrame f;
-  if (!self->rsisink && (self->rsisink = find_robot(self)))
+  // Looked for once, at the first frame (the pipeline is built by then); not again per frame.
+  if (!self->rsisink && !self->warned && (self->rsisink = find_robot(self)))
     g_object_get(self->rsisink, "workspace-x-min", &self->layout.x_min_mm, "workspace-x-max",
                  &self->layout.x_max_mm, "workspace-y-min", &self->layout.y_min_mm,
                  "workspace-y-max", &self->layout.y_max_mm, "workspace-z-min",
