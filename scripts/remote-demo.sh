@@ -134,24 +134,15 @@ echo "remote cell demo: link profile $WAN; operator (cameras, tracker) -> cell g
 echo
 tail -n 1 "$OUT/operator.log" || true
 tail -n 1 "$OUT/gateway.log" || true
-cat "$OUT/engage.txt" 2>/dev/null || true
-sed -n '/^krc4-sim:/,$p' "$OUT/krc4-sim.log" || true
-echo
-CYCLE_LOG=()
-[ -s "$OUT/cycles.csv" ] && CYCLE_LOG=(--cycle-log "$OUT/cycles.csv")
-"$BUILD/tools/cell-report/cell-report" --truth "$OUT/truth.csv" --poses "$OUT/poses.csv" \
-    --robot "$OUT/robot.csv" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \
-    "${CYCLE_LOG[@]}" --registration data/virtual-cell/registration.yml --png "$OUT/demo.png" \
-    --also-lag "$ONE_WAY_MS" || true
+demo_report --also-lag "$ONE_WAY_MS" || true
 # The link, from both ends' stats.
-stat() { sed -n "s/^$2=//p" "$1" | head -n 1; }
 G=$OUT/gateway/stats.txt O=$OUT/stats.txt
-sent=$(stat "$O" 'poselinksink-stats\.sent')
+sent=$(stats_value "$O" 'poselinksink-stats\.sent')
 echo " the link ($WAN):"
-printf '  %-37s%s\n' "poses sent / received" "${sent:-?} / $(stat "$G" 'poselinksrc-stats\.poses')"
-printf '  %-37s%s\n' "lost / dropped out of order" "$(stat "$G" 'poselinksrc-stats\.lost') / $(stat "$G" 'poselinksrc-stats\.out-of-order') (the filter bridges each gap; halts above)"
-printf '  %-37s%s\n' "late RSI answers (gateway)" "$(stat "$G" 'rsisink-stats\.late')"
-rejected=$(stat "$G" 'poselinksrc-stats\.rejected') forged=$(sed -n 's/.*: \([0-9]*\) forged.*/\1/p' "$OUT/forger.log")
+printf '  %-37s%s\n' "poses sent / received" "${sent:-?} / $(stats_value "$G" 'poselinksrc-stats\.poses')"
+printf '  %-37s%s\n' "lost / dropped out of order" "$(stats_value "$G" 'poselinksrc-stats\.lost') / $(stats_value "$G" 'poselinksrc-stats\.out-of-order') (the filter bridges each gap; halts above)"
+printf '  %-37s%s\n' "late RSI answers (gateway)" "$(stats_value "$G" 'rsisink-stats\.late')"
+rejected=$(stats_value "$G" 'poselinksrc-stats\.rejected') forged=$(sed -n 's/.*: \([0-9]*\) forged.*/\1/p' "$OUT/forger.log")
 if [ -n "$rejected" ] && [ -n "$forged" ] && [ "$rejected" -ge "$forged" ]; then
   printf '  %-37s%s\n' "forged packets dropped" "$forged of $forged sent by the attacker (0 reached the filter)"
   printf '  %-37s%s\n' "  also rejected" "$(( rejected - forged )) duplicates the network made (SRTP's replay check)"
@@ -159,7 +150,7 @@ else
   printf '  %-37s%s\n' "forged packets dropped" "${rejected:-?} rejected; the attacker sent ${forged:-?}"
 fi
 read -r cut_rel re_rel < "$OUT/outage.txt" 2>/dev/null || cut_rel=? re_rel=?
-printf '  %-37s%s\n' "link outages" "$(stat "$G" 'poselinksrc-stats\.outages') (cut for 1 s at $cut_rel s after engage, re-engaged at $re_rel s)"
+printf '  %-37s%s\n' "link outages" "$(stats_value "$G" 'poselinksrc-stats\.outages') (cut for 1 s at $cut_rel s after engage, re-engaged at $re_rel s)"
 # Cycles that followed between the end of the cut and the re-engage: must be none.
 awk -F, -v cut="$cut_rel" -v re="$re_rel" '
   NR > 1 && $3 != "disengaged" && !t0 { t0 = $2 }
@@ -167,8 +158,8 @@ awk -F, -v cut="$cut_rel" -v re="$re_rel" '
   END { printf "  %-37s%d cycles (none: the link alone never re-engages)\n", "followed before the re-engage", n }' \
   "$OUT/cycles.csv" 2>/dev/null || true
 ms() { awk -v v="$1" 'BEGIN { if (v == "") print "?"; else printf "%.1f", v }'; }
-printf '  %-37s%s\n' "the cell's picture at the station" "$(stat "$O" 'timecodelatency-stats\.frames') frames 640x360 VP8, glass-to-glass p50 $(ms "$(stat "$O" 'timecodelatency-stats\.latency-p50-ms')"), p95 $(ms "$(stat "$O" 'timecodelatency-stats\.latency-p95-ms')"), max $(ms "$(stat "$O" 'timecodelatency-stats\.latency-max-ms')") ms ($(stat "$O" 'timecodelatency-stats\.unreadable') unreadable); last: $(ls "$OUT"/picture-*.png 2>/dev/null | tail -n 1)"
-printf '  %-37s%s\n' "clock error (operator vs gateway)" "max $(awk -v n="$(stat "$O" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { printf "%.3f", n / 1e6 }') ms; round trip $(awk -v n="$(stat "$O" 'gst-netclock-statistics\.rtt-average')" 'BEGIN { printf "%.3f", n / 1e6 }') ms"
+printf '  %-37s%s\n' "the cell's picture at the station" "$(stats_value "$O" 'timecodelatency-stats\.frames') frames 640x360 VP8, glass-to-glass p50 $(ms "$(stats_value "$O" 'timecodelatency-stats\.latency-p50-ms')"), p95 $(ms "$(stats_value "$O" 'timecodelatency-stats\.latency-p95-ms')"), max $(ms "$(stats_value "$O" 'timecodelatency-stats\.latency-max-ms')") ms ($(stats_value "$O" 'timecodelatency-stats\.unreadable') unreadable); last: $(ls "$OUT"/picture-*.png 2>/dev/null | tail -n 1)"
+printf '  %-37s%s\n' "clock error (operator vs gateway)" "max $(awk -v n="$(stats_value "$O" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { printf "%.3f", n / 1e6 }') ms; round trip $(awk -v n="$(stats_value "$O" 'gst-netclock-statistics\.rtt-average')" 'BEGIN { printf "%.3f", n / 1e6 }') ms"
 echo "plot: $OUT/demo.png"
 rc=0
 for p in krc4-sim operator gateway; do

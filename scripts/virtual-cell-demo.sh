@@ -93,14 +93,7 @@ fi
 echo
 tail -n 1 "$OUT/sg-run.log" || true
 [ -s "$OUT/fake-rig.log" ] && { grep -h '^fake-rig: link ' "$OUT/fake-rig.log" || true; tail -n 1 "$OUT/fake-rig.log"; }
-cat "$OUT/engage.txt" 2>/dev/null || true
-sed -n '/^krc4-sim:/,$p' "$OUT/krc4-sim.log" || true
-echo
-CYCLE_LOG=()
-[ -s "$OUT/cycles.csv" ] && CYCLE_LOG=(--cycle-log "$OUT/cycles.csv")
-"$BUILD/tools/cell-report/cell-report" --truth "$OUT/truth.csv" --poses "$OUT/poses.csv" \
-    --robot "$OUT/robot.csv" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \
-    "${CYCLE_LOG[@]}" --registration data/virtual-cell/registration.yml --png "$OUT/demo.png"
+demo_report
 echo "plot: $OUT/demo.png"
 rc=0
 [ "$(cat "$OUT/krc4-sim.rc")" = 0 ] || { echo "krc4-sim ended with status $(cat "$OUT/krc4-sim.rc"): $(tail -n 1 "$OUT/krc4-sim.log")"; rc=1; }

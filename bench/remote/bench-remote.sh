@@ -13,7 +13,7 @@ runs=${SG_BENCH_RUNS:-3}
 profiles=${SG_BENCH_PROFILES:-lan metro wan}
 [ "$(id -u)" = 0 ] || { echo "bench-remote: needs root (network namespaces)"; exit 1; }
 out=$(mktemp -d /tmp/bench-remote-XXXXXX)
-field() { [ -f "$1" ] && sed -n "s/^$2=//p" "$1" | head -n 1; }
+. "$root/scripts/lib/demo.sh"  # stats_value
 row() {  # NAME DIR LOG
   local zero best lag
   zero=$(sed -n 's/.*following error at zero lag *RMS \([0-9.]*\) mm, max \([0-9.]*\) mm.*/\1 \/ \2/p' "$3")
@@ -22,10 +22,10 @@ row() {  # NAME DIR LOG
   local forged
   forged=$(sed -n 's/.*: \([0-9]*\) forged.*/\1/p' "$2/forger.log" 2>/dev/null)
   printf '%-8s %-16s %-18s %6s %7s/%-7s %9s %7s/%-7s\n' "$1" "${zero:-?}" "${best:-?}" \
-    "$(field "$g" 'poselinksrc-stats\.lost')" "${forged:--}" "$(field "$g" 'poselinksrc-stats\.rejected')" \
-    "$(awk -v n="$(field "$o" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { if (n == "") print "-"; else printf "%.3f", n / 1e6 }')" \
-    "$(awk -v n="$(field "$o" 'timecodelatency-stats\.latency-p50-ms')" 'BEGIN { if (n == "") print "-"; else printf "%.1f", n }')" \
-    "$(awk -v n="$(field "$o" 'timecodelatency-stats\.latency-p95-ms')" 'BEGIN { if (n == "") print "-"; else printf "%.1f", n }')"
+    "$(stats_value "$g" 'poselinksrc-stats\.lost')" "${forged:--}" "$(stats_value "$g" 'poselinksrc-stats\.rejected')" \
+    "$(awk -v n="$(stats_value "$o" 'poselinksink-stats\.clock-offset-max')" 'BEGIN { if (n == "") print "-"; else printf "%.3f", n / 1e6 }')" \
+    "$(awk -v n="$(stats_value "$o" 'timecodelatency-stats\.latency-p50-ms')" 'BEGIN { if (n == "") print "-"; else printf "%.1f", n }')" \
+    "$(awk -v n="$(stats_value "$o" 'timecodelatency-stats\.latency-p95-ms')" 'BEGIN { if (n == "") print "-"; else printf "%.1f", n }')"
 }
 {
   printf '%-8s %-16s %-18s %6s %15s %9s %15s\n' profile "zero lag mm" "best lag mm" lost \

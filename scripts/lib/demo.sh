@@ -26,6 +26,23 @@ demo_build() {
   export GST_REGISTRY=$BUILD/demo-registry.bin
 }
 
+# demo_report [CELL-REPORT OPTION...]: after a run into OUT, the engage line, krc4-sim's summary
+# and cell-report's (its plot in OUT/demo.png), from OUT's files; cell-report's exit status.
+demo_report() {
+  cat "$OUT/engage.txt" 2>/dev/null || true
+  sed -n '/^krc4-sim:/,$p' "$OUT/krc4-sim.log" || true
+  echo
+  local cycle_log=()
+  [ -s "$OUT/cycles.csv" ] && cycle_log=(--cycle-log "$OUT/cycles.csv")
+  "$BUILD/tools/cell-report/cell-report" --truth "$OUT/truth.csv" --poses "$OUT/poses.csv" \
+      --robot "$OUT/robot.csv" --stats "$OUT/stats.txt" --latency "$OUT/latency.csv" \
+      "${cycle_log[@]}" --registration data/virtual-cell/registration.yml --png "$OUT/demo.png" "$@"
+}
+
+# stats_value FILE KEY: KEY's value (KEY a sed pattern) in an sg-run --stats file; nothing when
+# the file or the key is missing.
+stats_value() { if [ -f "$1" ]; then sed -n "s/^$2=//p" "$1" | head -n 1; fi; }
+
 # demo_cpus: sets RSI_CPU (rsisink's option), KRC4_CPU and RIG_CPU (krc4-sim's and fake-rig's):
 # the RSI exchange (rsisink's answering thread, krc4-sim) on CPU 0, the fake cameras' sending
 # threads on the last CPU. Their ~230 MB/s through the veths is processed in softirqs that no
