@@ -15,12 +15,13 @@ lib_layers = {  # area: the areas it may use directly (and through them, theirs)
   'calib': ['geometry'],             # stereo calibration, camera-to-robot registration solver
   'loop': ['filter', 'robot'],       # the closed loop in simulated time
   'link': ['core'],                  # the remote link: key file, pose RTP payload, WAN profiles
+  'camera': ['core'],                # camera timing: exposure instants from camera timestamps
 }
 lib_deps = {}
 lib_all = []
 lib_link_check = files('link_check.cpp')
 foreach area : ['core', 'geometry', 'vision', 'render', 'filter', 'rsi', 'robot', 'calib', 'loop',
-    'link']
+    'link', 'camera']
   subdir(area)  # sets area_sources and area_external (the outside libraries it uses)
   uses = []
   foreach below : lib_layers[area]

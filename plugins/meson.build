@@ -7,3 +7,4 @@ subdir('rsisink')       # rsisink
 subdir('virtualrig')    # virtualrigsrc
 subdir('preview')       # stereopreview
 subdir('poselink')      # rtpposepay, rtpposedepay, poselinksink, poselinksrc
+subdir('gigecam')       # gigecamsrc

@@ -25,4 +25,5 @@ subdir('reliability')
 subdir('replay')
 subdir('elements')
 subdir('link')      # the remote link: lib/link and the poselink elements
+subdir('camera')    # camera timing: lib/camera
 subdir('layering')  # lib/'s areas use only the areas below them

@@ -1,5 +1,5 @@
 # wire formats of the custom caps, KUKA A/B/C rotations, the error taxonomy, UDP receive, the
-# pose and observation CSV formats
+# pose and observation CSV formats, a windowed lower envelope
 area_sources = files(
   'cpu_affinity.cpp',
   'kuka_rotation.cpp',
@@ -8,6 +8,7 @@ area_sources = files(
   'observation_csv.cpp',
   'percentile.cpp',
   'pose_csv.cpp',
+  'second_min.cpp',
   'data_path.cpp',
   'udp_recv.cpp',
   'wire.cpp',

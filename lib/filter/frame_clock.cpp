@@ -1,7 +1,6 @@
 #include "filter/frame_clock.h"
 
 #include <algorithm>
-#include <climits>
 #include <cmath>
 
 namespace sg {
@@ -13,21 +12,6 @@ constexpr double kEarlyFraction = 0.2;
 
 }  // namespace
 
-int64_t FrameClock::Phase() const {
-  // The second smallest (arrival - k period): one frame given the wrong k (a delay beyond
-  // 0.8 periods) cannot move the grid.
-  int64_t lo = INT64_MAX, second = INT64_MAX;
-  for (const auto& w : window_) {
-    if (w.second < lo) {
-      second = lo;
-      lo = w.second;
-    } else if (w.second < second) {
-      second = w.second;
-    }
-  }
-  return window_.size() < 2 ? lo : second;
-}
-
 uint64_t FrameClock::Retime(uint64_t arrival_ns) {
   if (period_ns_ <= 0) return arrival_ns;
   const int64_t a = static_cast<int64_t>(arrival_ns);
@@ -35,17 +19,18 @@ uint64_t FrameClock::Retime(uint64_t arrival_ns) {
       arrival_ns - last_ns_ > static_cast<uint64_t>(kMaxGapFrames * period_ns_)) {
     started_ = true;
     k_ = 0;
-    window_.assign(1, {0, a});
+    phase_.Clear();
+    phase_.Push(0, a);
     last_ns_ = arrival_ns;
     return arrival_ns;
   }
   const int64_t k = std::max<int64_t>(
-      k_ + 1,
-      static_cast<int64_t>(std::floor(double(a - Phase()) / double(period_ns_) + kEarlyFraction)));
+      k_ + 1, static_cast<int64_t>(
+                  std::floor(double(a - phase_.Value()) / double(period_ns_) + kEarlyFraction)));
   k_ = k;
-  window_.emplace_back(k, a - k * period_ns_);
-  while (window_.front().first < k - kWindowFrames) window_.pop_front();
-  last_ns_ = static_cast<uint64_t>(std::min(a, Phase() + k * period_ns_));
+  phase_.Push(k, a - k * period_ns_);
+  phase_.DropBefore(k - kWindowFrames);
+  last_ns_ = static_cast<uint64_t>(std::min(a, phase_.Value() + k * period_ns_));
   return last_ns_;
 }
 

@@ -15,8 +15,8 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
-#include <utility>
+
+#include "core/second_min.h"
 
 namespace sg {
 
@@ -35,10 +35,9 @@ class FrameClock {
  private:
   int64_t period_ns_;
   bool started_ = false;
-  int64_t Phase() const;
-  int64_t k_ = 0;                                   // the previous frame's grid index
-  uint64_t last_ns_ = 0;                            // the previous frame's time
-  std::deque<std::pair<int64_t, int64_t>> window_;  // (k, arrival - k period)
+  int64_t k_ = 0;            // the previous frame's grid index
+  uint64_t last_ns_ = 0;     // the previous frame's time
+  WindowedSecondMin phase_;  // (k, arrival - k period)
 };
 
 }  // namespace sg

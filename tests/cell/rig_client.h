@@ -1,5 +1,6 @@
 // Test side of the fake GigE rig: start tools/fake-rig (its own network namespaces), join its
-// client namespace, receive both cameras with aravissrc and check what arrives.
+// client namespace, receive both cameras (gigecamsrc, or any source description) and check what
+// arrives.
 #pragma once
 
 #include <fcntl.h>
@@ -84,25 +85,32 @@ inline bool JoinNetns(const std::string& ns) {
 
 struct Frame {
   uint64_t pts = 0;
-  // The PTS (aravissrc do-timestamp=true: its arrival) on CLOCK_REALTIME, the frame stamp's
-  // clock: PTS + base time on the pipeline's clock, shifted by that clock's offset from
-  // CLOCK_REALTIME at the pull (0 without a PTS or before the pipeline has a clock).
-  int64_t arrival_realtime_ns = 0;
+  // The PTS on CLOCK_REALTIME, the frame stamp's clock: PTS + base time on the pipeline's
+  // clock, shifted by that clock's offset from CLOCK_REALTIME at the pull (0 without a PTS or
+  // before the pipeline has a clock). gigecamsrc: the exposure; aravissrc do-timestamp: arrival.
+  int64_t pts_realtime_ns = 0;
+  int64_t pulled_realtime_ns = 0;  // CLOCK_REALTIME when the test pulled it (after arrival)
   sg::FrameStamp stamp;
   bool stamped = false;
   uint64_t bad_pixels = 0;  // pixels that differ from the rig's pattern
 };
 
-// Receives `seconds` of both cameras through aravissrc into appsinks; checks each frame's pixels
-// against the pattern scene as they arrive. Returns false (and *error) if the pipeline fails.
+// The project's camera source on the fake rig (whose cameras' clock is CLOCK_REALTIME).
+constexpr char kRigSource[] = "gigecamsrc camera-clock=realtime num-arv-buffers=8";
+
+// Receives `seconds` of both cameras through SOURCE (an element description without
+// camera-name and packet-size) into appsinks; checks each frame's pixels against the pattern
+// scene as they arrive. Returns false (and *error) if the pipeline fails.
 inline bool ReceivePair(int width, int height, int fps, int packet_size, double seconds,
                         std::vector<Frame>* left, std::vector<Frame>* right, std::string* error,
-                        int check_every = 1) {
+                        int check_every = 1, const char* source = kRigSource) {
   char desc[2048];
-  const char* fmt =
-      "aravissrc camera-name=Aravis-Fake-%s do-timestamp=true packet-size=%d num-arv-buffers=8 "
-      "! video/x-raw,format=GRAY8,width=%d,height=%d,framerate=%d/1 "
-      "! appsink name=%s sync=false max-buffers=4 drop=false emit-signals=false ";
+  const std::string fmt_s = std::string(source) +
+                            " camera-name=Aravis-Fake-%s packet-size=%d "
+                            "! video/x-raw,format=GRAY8,width=%d,height=%d,framerate=%d/1 "
+                            "! appsink name=%s sync=false max-buffers=4 drop=false "
+                            "emit-signals=false ";
+  const char* fmt = fmt_s.c_str();
   std::string d;
   std::snprintf(desc, sizeof desc, fmt, "LEFT", packet_size, width, height, fps, "l");
   d += desc;
@@ -128,14 +136,15 @@ inline bool ReceivePair(int width, int height, int fps, int packet_size, double 
       GstMapInfo map;
       Frame f;
       f.pts = GST_BUFFER_PTS(b);
+      timespec real;
+      clock_gettime(CLOCK_REALTIME, &real);
+      f.pulled_realtime_ns = real.tv_sec * 1000000000ll + real.tv_nsec;
       GstClock* clock = GST_BUFFER_PTS_IS_VALID(b) ? gst_element_get_clock(p) : nullptr;
       if (clock) {
-        timespec real;
-        clock_gettime(CLOCK_REALTIME, &real);
         const int64_t now = static_cast<int64_t>(gst_clock_get_time(clock));
         gst_object_unref(clock);
-        f.arrival_realtime_ns = static_cast<int64_t>(f.pts + gst_element_get_base_time(p)) +
-                                (real.tv_sec * 1000000000ll + real.tv_nsec - now);
+        f.pts_realtime_ns = static_cast<int64_t>(f.pts + gst_element_get_base_time(p)) +
+                            (f.pulled_realtime_ns - now);
       }
       if (gst_buffer_map(b, &map, GST_MAP_READ)) {
         if (map.size == static_cast<size_t>(width) * height) {

@@ -228,26 +228,33 @@ GST_START_TEST(test_limit_cycles_and_plot) {
 GST_END_TEST;
 
 GST_START_TEST(test_frame_arrival_after_exposure) {
-  // Each frame's PTS is its arrival on the pipeline clock (CLOCK_MONOTONIC, base kBase), its
-  // exposure is on CLOCK_REALTIME: the truth's two columns put one on the other's clock. The
-  // run's left frames arrive 6 ms after exposure, the first 25 60 ms; no right frame is logged.
+  // Each frame's PTS is on the pipeline clock (CLOCK_MONOTONIC, base kBase), its exposure and
+  // arrival on CLOCK_REALTIME: the truth's two columns put one on the other's clock. The run's
+  // left frames arrive 6 ms after exposure; their PTS is 6 ms after it, the first 25 60 ms (an
+  // arrival stamp of a pipeline starting); no right frame is logged.
   const Run run = MakeRun(40, true);
   const sg::CellReport r = sg::AnalyseCellRun(run.files);
   ck_assert_uint_eq(r.arrival_ms[0].n, 300);
   SG_ASSERT_NEAR(r.arrival_ms[0].p50, 6.0, 1e-9);
-  SG_ASSERT_NEAR(r.arrival_ms[0].p99, 60.0, 1e-9);
-  ck_assert_uint_eq(r.arrival_ms[1].n, 0);
+  SG_ASSERT_NEAR(r.arrival_ms[0].p99, 6.0, 1e-9);
+  ck_assert_uint_eq(r.stamp_ms[0].n, 300);
+  SG_ASSERT_NEAR(r.stamp_ms[0].p50, 6.0, 1e-9);
+  SG_ASSERT_NEAR(r.stamp_ms[0].max, 60.0, 1e-9);
+  ck_assert_uint_eq(r.arrival_ms[1].n + r.stamp_ms[1].n, 0);
   const std::string summary = sg::FormatCellReport(r);
   const size_t at = summary.find("frame arrival after exposure");
   ck_assert(at != std::string::npos);
-  ck_assert(summary.find("left p50 6.00, p99 60.00 ms", at) != std::string::npos);
-  // Without the base time the PTS cannot be put on a clock: no figure, no line.
+  ck_assert(summary.find("left p50 6.00, p99 6.00 ms", at) != std::string::npos);
+  ck_assert(summary.find("frame PTS after exposure") != std::string::npos);
+  ck_assert(summary.find("left p50 6.000, max 60.000 ms") != std::string::npos);
+  // Without the base time the PTS cannot be put on a clock: no stamp figure, no line.
   sg::CellRunFiles f = run.files;
   std::ofstream(run.dir + "/nobase.txt") << "seconds=6\n";
   f.stats = run.dir + "/nobase.txt";
   const sg::CellReport n = sg::AnalyseCellRun(f);
-  ck_assert_uint_eq(n.arrival_ms[0].n, 0);
-  ck_assert(sg::FormatCellReport(n).find("frame arrival") == std::string::npos);
+  ck_assert_uint_eq(n.stamp_ms[0].n, 0);
+  ck_assert_uint_eq(n.arrival_ms[0].n, 300);
+  ck_assert(sg::FormatCellReport(n).find("frame PTS after") == std::string::npos);
 }
 GST_END_TEST;
 

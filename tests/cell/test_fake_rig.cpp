@@ -1,6 +1,6 @@
 // The fake GigE stereo rig end to end: tools/fake-rig's two cameras in their own network
-// namespaces, received by aravissrc in the client namespace. Checks that both streams arrive,
-// carry exactly the pixels the rig drew, and that the two frames of one instant have aligned PTS.
+// namespaces, received by gigecamsrc in the client namespace. Checks that both streams arrive,
+// carry exactly the pixels the rig drew, and that every frame's PTS is its exposure.
 // SG_RIG_WIDTH / SG_RIG_HEIGHT / SG_RIG_SECONDS override the reduced size (the bench runs the
 // full 1920x1200).
 #include <sys/resource.h>
@@ -28,16 +28,14 @@ static int EnvInt(const char* name, int dflt) {
   return v ? std::atoi(v) : dflt;
 }
 
-// Each frame's arrival (its PTS on CLOCK_REALTIME) after its exposure, ms, sorted; without the
-// first half second (as below: the PTS of frames pulled while the pipeline starts are not
-// their arrival; one read 140 ms before its exposure).
+// Each frame's arrival (when the test pulled it: a little after) after its exposure, ms, sorted;
+// without the first half second (frames pulled while the pipeline starts waited for it).
 static std::vector<double> ArrivalAfterExposureMs(const std::vector<sgtest::Frame>& frames,
                                                   int fps = 50) {
   std::vector<double> ms;
   for (size_t i = fps / 2; i < frames.size(); ++i) {
     const sgtest::Frame& f = frames[i];
-    if (f.stamped && f.arrival_realtime_ns > 0)
-      ms.push_back((f.arrival_realtime_ns - int64_t(f.stamp.exposure_ns)) / 1e6);
+    if (f.stamped) ms.push_back((f.pulled_realtime_ns - int64_t(f.stamp.exposure_ns)) / 1e6);
   }
   std::sort(ms.begin(), ms.end());
   return ms;
@@ -95,8 +93,9 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
   // Every frame is the rig's drawing of that camera, pixel for pixel.
   std::map<uint32_t, uint64_t> pts[2], exposure;
   for (int c = 0; c < 2; ++c) {
-    // A frame of the other camera in this stream (seen once in a suite run): say which of the
-    // stream's frames and instants, so the next look starts from there.
+    // A frame of the other camera in this stream: aravissrc as root showed it in about one run
+    // in four, the first frame (Aravis's packet socket before its filter; gigecamsrc does not
+    // use it).
     std::string other;
     int n_other = 0;
     for (size_t i = 0; i < f[c].size(); ++i)
@@ -115,52 +114,50 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
     }
   }
 
+  // Every frame's PTS is its exposure, from the first frame on: the rig's cameras stamp on
+  // CLOCK_REALTIME (camera-clock=realtime) when they wake for the instant; the stamp's error is
+  // that wake-up, a fraction of a ms on a quiet host, a few ms when the host is busy.
+  std::vector<double> stamp_error_ms;
+  for (int c = 0; c < 2; ++c)
+    for (const auto& fr : f[c])
+      stamp_error_ms.push_back((fr.pts_realtime_ns - int64_t(fr.stamp.exposure_ns)) / 1e6);
+  std::sort(stamp_error_ms.begin(), stamp_error_ms.end());
   // The two frames of one instant: most instants reach both cameras, and their PTS agree.
-  // Frames the camera sent before the pipeline reached PLAYING wait in aravissrc and get the
-  // PTS of the moment they are pulled: skip the first half second.
-  const uint32_t first = std::max(pts[0].empty() ? 0 : pts[0].begin()->first,
-                                  pts[1].empty() ? 0 : pts[1].begin()->first) +
-                         fps / 2;
   size_t both = 0;
-  double max_skew_ms = 0;
   std::vector<double> skews;
-  std::vector<double> offset_ms;  // PTS - exposure, relative to the first pair
-  int64_t offset0 = 0;
   for (const auto& kv : pts[0]) {
     auto it = pts[1].find(kv.first);
-    if (it == pts[1].end() || kv.first < first) continue;
+    if (it == pts[1].end()) continue;
     skews.push_back(std::fabs(double(int64_t(kv.second - it->second))) / 1e6);
     ++both;
-    max_skew_ms = std::max(max_skew_ms, std::fabs(double(int64_t(kv.second - it->second))) / 1e6);
-    const int64_t off = int64_t(kv.second) - int64_t(exposure[kv.first]);
-    if (both == 1) offset0 = off;
-    offset_ms.push_back((off - offset0) / 1e6);
   }
-  std::sort(offset_ms.begin(), offset_ms.end());
-  const double spread_ms = offset_ms.empty() ? 0
-                                             : offset_ms[offset_ms.size() * 95 / 100] -
-                                                   offset_ms[offset_ms.size() * 5 / 100];
-  std::printf(
-      "pairs: %zu instants in both streams, max PTS skew %.2f ms, PTS-exposure spread "
-      "(5..95 %%) %.2f ms\n",
-      both, max_skew_ms, spread_ms);
   std::sort(skews.begin(), skews.end());
-  if (!skews.empty())
-    std::printf("skew percentiles: 50 %% %.2f ms, 99 %% %.2f ms\n", skews[skews.size() / 2],
-                skews[skews.size() * 99 / 100]);
+  ck_assert_msg(!skews.empty() && !stamp_error_ms.empty(), "no common instants");
+  const auto pct = [](const std::vector<double>& v, double p) {
+    return v[std::min(v.size() - 1, static_cast<size_t>(v.size() * p))];
+  };
+  std::printf(
+      "pairs: %zu instants in both streams; PTS - exposure min %.3f, p50 %.3f, p99 %.3f, max "
+      "%.3f ms; left/right PTS skew p50 %.3f, p99 %.3f, max %.3f ms\n",
+      both, stamp_error_ms.front(), pct(stamp_error_ms, 0.5), pct(stamp_error_ms, 0.99),
+      stamp_error_ms.back(), pct(skews, 0.5), pct(skews, 0.99), skews.back());
   std::fflush(stdout);
   ck_assert_msg(both + fps / 2 >= std::min(f[0].size(), f[1].size()) * 0.9,
                 "only %zu common instants", both);
-  // PTS = arrival running time; both transfers run in parallel, so the two PTS of one instant
-  // agree to a few ms. Frames paired one period apart would show 20 ms. A busy machine delays
-  // single frames (the max is printed, not asserted); the bulk must stay well inside 3/4 period.
-  ck_assert_msg(!skews.empty(), "no common instants");
-  ck_assert_msg(skews[skews.size() / 2] < 5.0, "median left/right PTS skew %.2f ms",
-                skews[skews.size() / 2]);
-  ck_assert_msg(skews[skews.size() * 95 / 100] < 15.0, "95th percentile PTS skew %.2f ms",
-                skews[skews.size() * 95 / 100]);
-  // PTS follows the exposure grid (arrival = exposure + transfer, nearly constant).
-  ck_assert_msg(spread_ms < 15.0, "PTS - exposure varies by %.2f ms", spread_ms);
+  // Never before the exposure by more than the clock readings' own jitter, and the bulk
+  // within the 0.2 ms; a single frame of a busy host may wake late (bounded loosely:
+  // an arrival stamp would be 5-20 ms late, and a frame of the next instant 20 ms).
+  ck_assert_msg(stamp_error_ms.front() > -0.05, "a PTS %.3f ms before its exposure",
+                stamp_error_ms.front());
+  ck_assert_msg(pct(stamp_error_ms, 0.5) < 0.2, "median PTS - exposure %.3f ms",
+                pct(stamp_error_ms, 0.5));
+  ck_assert_msg(pct(stamp_error_ms, 0.95) < 1.0, "95th percentile PTS - exposure %.3f ms",
+                pct(stamp_error_ms, 0.95));
+  ck_assert_msg(stamp_error_ms.back() < 5.0, "a PTS %.3f ms after its exposure",
+                stamp_error_ms.back());
+  // Triggered together (one clock), so the pair's two stamps agree as closely.
+  ck_assert_msg(pct(skews, 0.5) < 0.1, "median left/right PTS skew %.3f ms", pct(skews, 0.5));
+  ck_assert_msg(skews.back() < 5.0, "left/right PTS skew up to %.3f ms", skews.back());
 
   // The ground truth has one row per instant shown, on the same grid, in order.
   auto truth = sg::ReadPoseCsv(dir + "/truth.csv");

@@ -20,6 +20,11 @@ element_tests = {
   'test_timecodelatency': [[], [gstposelink]],
   'test_element_docs': [[], sg_plugins],
 }
+if aravis_dep.found()
+  sg_plugins += gstgigecam
+  element_tests += {'test_gigecamsrc': [[gstapp_dep, aravis_dep], [gstgigecam]],
+                    'test_element_docs': [[], sg_plugins]}
+endif
 foreach t, spec : element_tests
   exe = executable(t, t + '.cpp',
     include_directories: [test_inc, include_directories('../../tools/sg-run')],

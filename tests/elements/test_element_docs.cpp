@@ -32,6 +32,7 @@ const std::map<std::string, std::string> kElements = {
     {"poselinksink", "plugins/poselink/gstposelinksink.cpp"},
     {"poselinksrc", "plugins/poselink/gstposelinksrc.cpp"},
     {"timecodelatency", "plugins/poselink/gsttimecodelatency.cpp"},
+    {"gigecamsrc", "plugins/gigecam/gstgigecamsrc.cpp"},
     {"cellviewsrc", "plugins/virtualrig/gstcellviewsrc.cpp"},
 };
 

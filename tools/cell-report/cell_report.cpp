@@ -176,15 +176,23 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
   // sg-run --latency's stamped frames, read once: the arrival figure and the pose accuracy below
   // both use them.
   struct StampedFrame {
-    long long camera, pts, exposure;
+    long long camera, pts, exposure, arrival;
   };
   std::vector<StampedFrame> frames;
   if (!f.latency.empty())
     ForEachLatencyRow(f.latency, [&](const std::string& kind, const std::vector<long long>& v) {
-      if (kind == "frame") frames.push_back({v[0], v[1], v[2]});
+      if (kind == "frame") frames.push_back({v[0], v[1], v[2], v[3]});
     });
 
-  // Frame arrival after exposure. PTS + base is the pipeline clock: CLOCK_MONOTONIC, put on the
+  // Frame arrival after exposure, both on CLOCK_REALTIME.
+  {
+    std::vector<double> arrival[2];
+    for (const StampedFrame& fr : frames)
+      if (fr.camera == 0 || fr.camera == 1)
+        arrival[fr.camera].push_back((fr.arrival - fr.exposure) / 1e6);
+    for (int c = 0; c < 2; ++c) r.arrival_ms[c] = Summarise(arrival[c]);
+  }
+  // The stamp after the exposure. PTS + base is the pipeline clock: CLOCK_MONOTONIC, put on the
   // frame stamp's CLOCK_REALTIME by the truth's offset between the two (median over the rows:
   // fake-rig reads both clocks for each), or CLOCK_REALTIME itself (sg-run --realtime-clock).
   if (!f.latency.empty() && base >= 0) {
@@ -197,11 +205,11 @@ CellReport AnalyseCellRun(const CellRunFiles& f) {
       std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
       mono_to_real = d[d.size() / 2];
     }
-    std::vector<double> arrival[2];
+    std::vector<double> stamp[2];
     for (const StampedFrame& fr : frames)
       if (fr.camera == 0 || fr.camera == 1)
-        arrival[fr.camera].push_back((fr.pts + base + mono_to_real - fr.exposure) / 1e6);
-    for (int c = 0; c < 2; ++c) r.arrival_ms[c] = Summarise(arrival[c]);
+        stamp[fr.camera].push_back((fr.pts + base + mono_to_real - fr.exposure) / 1e6);
+    for (int c = 0; c < 2; ++c) r.stamp_ms[c] = Summarise(stamp[c]);
   }
 
   // Pose accuracy. A pose's PTS is its left frame's arrival (right's if the left is missing);
@@ -540,6 +548,9 @@ std::string FormatCellReport(const CellReport& r) {
   if (r.arrival_ms[0].n || r.arrival_ms[1].n)
     line("frame arrival after exposure", "left p50 %.2f, p99 %.2f ms; right p50 %.2f, p99 %.2f ms",
          r.arrival_ms[0].p50, r.arrival_ms[0].p99, r.arrival_ms[1].p50, r.arrival_ms[1].p99);
+  if (r.stamp_ms[0].n || r.stamp_ms[1].n)
+    line("frame PTS after exposure", "left p50 %.3f, max %.3f ms; right p50 %.3f, max %.3f ms",
+         r.stamp_ms[0].p50, r.stamp_ms[0].max, r.stamp_ms[1].p50, r.stamp_ms[1].max);
   o << " the hidden marker:\n";
   line("hidden windows", "%zu; robot speed before the marker returns %.2f mm/s", r.hidden.size(),
        r.hold_speed_mm_s);

@@ -64,13 +64,14 @@ struct CellReport {
   size_t poses_by_exposure = 0, poses_by_arrival = 0;
   double exposure_to_pts_ms = 0;  // the fallback's offset (whole frames)
   Percentiles pos_err_mm, rot_err_deg;
-  // Frame arrival after exposure per camera (0 left, 1 right), ms: what the link and the
-  // camera's sending take (fake-rig --link-rate). A stamped frame's PTS (aravissrc
-  // do-timestamp=true: the running time at which aravissrc pushed it) + base_time_ns, put on
-  // CLOCK_REALTIME by the truth's t_ns - mono_ns, minus the frame stamp's exposure. Needs
-  // --latency, --stats (base_time_ns) and the truth; the latency log holds the frames that
-  // reached arucostereo (the leaky queues before it may drop some).
-  Percentiles arrival_ms[2];
+  // Per camera (0 left, 1 right), ms, from sg-run --latency's stamped frames (those that
+  // reached arucostereo; the leaky queues before it may drop some):
+  // - arrival_ms: the frame's arrival at arucostereo after its exposure (the frame stamp): what
+  //   the link, the camera's sending and the host take (fake-rig --link-rate);
+  // - stamp_ms: its PTS after its exposure, the stamp's error (gigecamsrc: ~0; an arrival
+  //   stamp, aravissrc do-timestamp=true: the arrival). PTS + base_time_ns, put on
+  //   CLOCK_REALTIME by the truth's t_ns - mono_ns; needs --stats (base_time_ns) and the truth.
+  Percentiles arrival_ms[2], stamp_ms[2];
   double pose_error_limit_mm = 0.1;
   size_t poses_over_limit = 0;      // valid poses with a position error above pose_error_limit_mm
   size_t poses_views_disagree = 0;  // rejected by stereotriangulate's consistency gate

@@ -238,7 +238,12 @@ void FillPattern(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat
   auto* pixels = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &unused)));
   const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
   if (!pixels || w <= 0 || h <= 0) return;
-  cam->scene->Draw(cam->index, arv_buffer_get_timestamp(buffer), pixels, w, h, w);
+  const uint64_t woke_ns = arv_buffer_get_timestamp(buffer);
+  cam->scene->Draw(cam->index, woke_ns, pixels, w, h, w);
+  // The frame's timestamp is its exposure instant, as a real camera latches it, not the moment
+  // this thread woke: with both cameras' threads on one CPU, one waits for the other's drawing.
+  const uint64_t period = cam->scene->period_ns();
+  arv_buffer_set_timestamp(buffer, woke_ns / period * period);
 }
 
 // The fake camera binds its sockets, and starts its thread, in the calling thread's network

@@ -38,7 +38,7 @@ bool InProcessRig::Attach(GstBin* pipeline, const RigSceneOptions& options, std:
     return false;
   }
   for (GstElement* e : AllElements(pipeline)) {
-    if (FactoryName(e) == "aravissrc") {
+    if (FactoryName(e) == "aravissrc" || FactoryName(e) == "gigecamsrc") {
       ArvCamera* cam = nullptr;
       g_object_get(e, "camera", &cam, nullptr);
       ArvDevice* dev = cam ? arv_camera_get_device(cam) : nullptr;
@@ -55,7 +55,7 @@ bool InProcessRig::Attach(GstBin* pipeline, const RigSceneOptions& options, std:
     gst_object_unref(e);
   }
   if (!attached_) {
-    *error = "no aravissrc with a Fake camera (camera-name=Fake_1) in the pipeline";
+    *error = "no gigecamsrc or aravissrc with a Fake camera (camera-name=Fake_1) in the pipeline";
     return false;
   }
   return true;

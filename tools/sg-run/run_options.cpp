@@ -74,7 +74,7 @@ static const char* const kUsage =
     "branch failed; 5 EOS reached but a camera failed during the run; 130 aborted by a\n"
     "second Ctrl-C.\n"
     "\n"
-    "A camera (aravissrc) that fails after the pipeline started does not stop the pipeline:\n"
+    "A camera (gigecamsrc, aravissrc) that fails after the pipeline started does not stop it:\n"
     "tracking halts, rsisink brings the robot to a smooth halt and keeps answering (holding)\n"
     "until Ctrl-C, and sg-run says which camera failed (status 5). Stopping instead would stop\n"
     "RSI on the controller (RSITimeout).\n"

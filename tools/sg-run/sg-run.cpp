@@ -7,6 +7,7 @@
 #include <glib-unix.h>
 #include <gst/gst.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <string>
@@ -126,13 +127,15 @@ GstBusSyncReply SyncHandler(GstBus*, GstMessage* m, gpointer data) {
 }
 
 bool IsCamera(GstObject* o) {
-  return GST_IS_ELEMENT(o) && sg::FactoryName(GST_ELEMENT(o)) == "aravissrc";
+  if (!GST_IS_ELEMENT(o)) return false;
+  const std::string fac = sg::FactoryName(GST_ELEMENT(o));
+  return fac == "gigecamsrc" || fac == "aravissrc";
 }
 
 std::string Hint(GstMessage* m, const GError* e) {
   GstObject* src = GST_MESSAGE_SRC(m);
   const std::string fac = GST_IS_ELEMENT(src) ? sg::FactoryName(GST_ELEMENT(src)) : "";
-  if (fac == "aravissrc")
+  if (fac == "gigecamsrc" || fac == "aravissrc")
     return "check camera-name (for the virtual cell: is fake-rig running, and does this run in "
            "its client namespace, `ip netns exec sgcell-client ...`?)";
   if (e && e->domain == GST_RESOURCE_ERROR && e->code == GST_RESOURCE_ERROR_NO_SPACE_LEFT)
@@ -193,6 +196,19 @@ gboolean OnBus(GstBus*, GstMessage* m, gpointer data) {
       gchar* path = gst_object_get_path_string(GST_MESSAGE_SRC(m));
       std::fprintf(stderr, "sg-run: warning from %s: %s\n", path, err ? err->message : "?");
       if (r->opt.verbose && dbg) std::fprintf(stderr, "sg-run:   details: %s\n", dbg);
+      // gigecamsrc says a camera went silent with a warning (its stream goes on, and resumes
+      // with the camera): the run's status is still that of a failed camera.
+      const std::string name = GST_OBJECT_NAME(GST_MESSAGE_SRC(m));
+      if (r->playing && IsCamera(GST_MESSAGE_SRC(m)) &&
+          g_error_matches(err, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_READ) &&
+          std::find(r->failed_cameras.begin(), r->failed_cameras.end(), name) ==
+              r->failed_cameras.end()) {
+        std::fprintf(stderr,
+                     "sg-run:   tracking halts and the robot holds (rsisink keeps answering) "
+                     "until camera %s sends again\n",
+                     name.c_str());
+        r->failed_cameras.push_back(name);
+      }
       g_free(path);
       g_free(dbg);
       if (err) g_error_free(err);

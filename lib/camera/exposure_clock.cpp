@@ -1,0 +1,81 @@
+#include "camera/exposure_clock.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+
+namespace sg {
+
+const char* CameraClockName(CameraClock c) {
+  switch (c) {
+    case CameraClock::kFitted:
+      return "fitted";
+    case CameraClock::kRealtime:
+      return "realtime";
+    case CameraClock::kTai:
+      return "tai";
+    case CameraClock::kArrival:
+      return "arrival";
+  }
+  return "?";
+}
+
+ExposureClock::ExposureClock(CameraClock mode, int64_t leader_delay_ns,
+                             int64_t tai_minus_realtime_ns)
+    : mode_(mode),
+      leader_delay_ns_(leader_delay_ns),
+      tai_minus_realtime_ns_(tai_minus_realtime_ns) {}
+
+void ExposureClock::Reset() {
+  started_ = false;
+  offset_.Clear();
+}
+
+int64_t ExposureClock::Fitted(const FrameTimes& t) {
+  const int64_t offset = t.arrival_ns - t.device_ns;
+  // A clock that went back, or an offset far from the fit (a camera that restarted its clock,
+  // a host clock step): the old samples describe another clock.
+  if (started_ &&
+      (t.device_ns <= last_device_ns_ || std::llabs(offset - offset_.Value()) > kMaxJumpNs)) {
+    offset_.Clear();
+    ++restarts_;
+  }
+  started_ = true;
+  last_device_ns_ = t.device_ns;
+  offset_.Push(t.device_ns, offset);
+  offset_.DropBefore(t.device_ns - kWindowNs);
+  return t.device_ns + offset_.Value() - leader_delay_ns_;
+}
+
+int64_t ExposureClock::Exposure(const FrameTimes& t) {
+  int64_t exposure = 0;
+  switch (mode_) {
+    case CameraClock::kArrival:
+      exposure = t.arrival_ns - leader_delay_ns_;
+      break;
+    case CameraClock::kRealtime:
+    case CameraClock::kTai: {
+      const int64_t e =
+          mode_ == CameraClock::kTai ? t.device_ns - tai_minus_realtime_ns_ : t.device_ns;
+      if (std::llabs(t.arrival_ns - e) <= kMaxSyncErrorNs) {
+        exposure = e;
+        break;
+      }
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "camera-clock=%s, but the camera's timestamp is %.3f s from the host's "
+                    "clock: it is not synchronised; fitting its clock to the arrivals instead",
+                    CameraClockName(mode_), (t.arrival_ns - e) / 1e9);
+      fallback_reason_ = why;
+      mode_ = CameraClock::kFitted;
+      exposure = Fitted(t);
+      break;
+    }
+    case CameraClock::kFitted:
+      exposure = Fitted(t);
+      break;
+  }
+  return std::min(exposure, t.arrival_ns);
+}
+
+}  // namespace sg
