@@ -26,21 +26,17 @@ ExposureClock::ExposureClock(CameraClock mode, int64_t leader_delay_ns,
       leader_delay_ns_(leader_delay_ns),
       tai_minus_realtime_ns_(tai_minus_realtime_ns) {}
 
-void ExposureClock::Reset() {
-  started_ = false;
-  offset_.Clear();
-}
+void ExposureClock::Reset() { offset_.Clear(); }
 
 int64_t ExposureClock::Fitted(const FrameTimes& t) {
   const int64_t offset = t.arrival_ns - t.device_ns;
   // A clock that went back, or an offset far from the fit (a camera that restarted its clock,
   // a host clock step): the old samples describe another clock.
-  if (started_ &&
+  if (!offset_.empty() &&
       (t.device_ns <= last_device_ns_ || std::llabs(offset - offset_.Value()) > kMaxJumpNs)) {
     offset_.Clear();
     ++restarts_;
   }
-  started_ = true;
   last_device_ns_ = t.device_ns;
   offset_.Push(t.device_ns, offset);
   offset_.DropBefore(t.device_ns - kWindowNs);

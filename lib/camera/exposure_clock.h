@@ -64,9 +64,8 @@ class ExposureClock {
   CameraClock mode_;
   int64_t leader_delay_ns_;
   int64_t tai_minus_realtime_ns_;
-  WindowedSecondMin offset_;  // (device_ns, arrival - device_ns)
-  int64_t last_device_ns_ = 0;
-  bool started_ = false;
+  WindowedSecondMin offset_;    // (device_ns, arrival - device_ns)
+  int64_t last_device_ns_ = 0;  // the previous frame's timestamp (while offset_ has samples)
   uint64_t restarts_ = 0;
   std::string fallback_reason_;
 };

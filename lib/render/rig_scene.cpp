@@ -186,8 +186,7 @@ void RigScene::Store(int camera, int64_t frame, bool render, bool advance) {
 bool RigScene::Draw(int camera, uint64_t camera_time_ns, uint8_t* pixels, int width, int height,
                     size_t stride) {
   camera = camera ? 1 : 0;
-  // The camera wakes just after a multiple of the period: floor gives that multiple.
-  const uint64_t exposure_ns = camera_time_ns / period_ns_ * period_ns_;
+  const uint64_t exposure_ns = ExposureNs(camera_time_ns);
   std::unique_lock<std::mutex> lock(mutex_);
   if (epoch_ns_ == 0) epoch_ns_ = exposure_ns;  // this frame is trajectory time zero
   const uint64_t epoch = epoch_ns_;

@@ -92,6 +92,11 @@ class RigScene {
   bool all_rendered() const;
 
   uint64_t period_ns() const { return period_ns_; }
+  // The exposure instant of a frame whose camera woke at camera_time_ns: the cameras wake just
+  // after a multiple of the period, so the multiple below.
+  uint64_t ExposureNs(uint64_t camera_time_ns) const {
+    return camera_time_ns / period_ns_ * period_ns_;
+  }
   // Trajectory time zero (CLOCK_REALTIME); 0 until the first frame when not given.
   uint64_t epoch_ns() const { return epoch_ns_; }
   uint64_t frames_drawn(int camera) const;

@@ -574,12 +574,7 @@ static GstFlowReturn gst_gige_cam_src_create(GstPushSrc *psrc, GstBuffer **out) 
     if (clock) gst_object_unref(clock);
     GST_OBJECT_LOCK(self);
     GigeCamStats &st = *self->stats;
-    st.underruns = 0;
-    if (ARV_IS_STREAM(self->stream)) {
-      guint64 completed = 0, failures = 0, underruns = 0;
-      arv_stream_get_statistics(self->stream, &completed, &failures, &underruns);
-      st.underruns = underruns;
-    }
+    st.underruns = arv_stream_get_info_uint64_by_name(self->stream, "n_underruns");
     st.clock_restarts = self->clock->restarts();
     const bool early = !GST_CLOCK_TIME_IS_VALID(now) || int64_t(now) - age < int64_t(base);
     if (early) {

@@ -13,6 +13,7 @@
 #include <memory>
 #include <set>
 
+#include "core/percentile.h"
 #include "core/pose_csv.h"
 #include "geometry/body.h"
 #include "geometry/calibration.h"
@@ -114,9 +115,9 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
     }
   }
 
-  // Every frame's PTS is its exposure, from the first frame on: the rig's cameras stamp on
-  // CLOCK_REALTIME (camera-clock=realtime) when they wake for the instant; the stamp's error is
-  // that wake-up, a fraction of a ms on a quiet host, a few ms when the host is busy.
+  // Every frame's PTS is its exposure, from the first frame on: the rig's cameras stamp their
+  // exposure instant on CLOCK_REALTIME (camera-clock=realtime); what is left is gigecamsrc's
+  // mapping of that stamp onto the pipeline clock (two clock readings a few µs apart).
   std::vector<double> stamp_error_ms;
   for (int c = 0; c < 2; ++c)
     for (const auto& fr : f[c])
@@ -134,7 +135,7 @@ GST_START_TEST(test_two_cameras_through_namespaces) {
   std::sort(skews.begin(), skews.end());
   ck_assert_msg(!skews.empty() && !stamp_error_ms.empty(), "no common instants");
   const auto pct = [](const std::vector<double>& v, double p) {
-    return v[std::min(v.size() - 1, static_cast<size_t>(v.size() * p))];
+    return sg::Percentile(v, 100 * p);
   };
   std::printf(
       "pairs: %zu instants in both streams; PTS - exposure min %.3f, p50 %.3f, p99 %.3f, max "

@@ -242,8 +242,7 @@ void FillPattern(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat
   cam->scene->Draw(cam->index, woke_ns, pixels, w, h, w);
   // The frame's timestamp is its exposure instant, as a real camera latches it, not the moment
   // this thread woke: with both cameras' threads on one CPU, one waits for the other's drawing.
-  const uint64_t period = cam->scene->period_ns();
-  arv_buffer_set_timestamp(buffer, woke_ns / period * period);
+  arv_buffer_set_timestamp(buffer, cam->scene->ExposureNs(woke_ns));
 }
 
 // The fake camera binds its sockets, and starts its thread, in the calling thread's network

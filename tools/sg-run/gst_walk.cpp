@@ -9,6 +9,11 @@ std::string FactoryName(GstElement* e) {
   return f ? GST_OBJECT_NAME(f) : "";
 }
 
+bool IsCameraSource(GstElement* e) {
+  const std::string f = FactoryName(e);
+  return f == "gigecamsrc" || f == "aravissrc";
+}
+
 GstElement* FindByFactory(GstBin* bin, const char* factory) {
   GstElement* found = nullptr;
   GstIterator* it = gst_bin_iterate_recurse(bin);

@@ -13,6 +13,8 @@ namespace sg {
 std::string FactoryName(GstElement* e);
 // The first element made by FACTORY anywhere in BIN (a new reference), or null.
 GstElement* FindByFactory(GstBin* bin, const char* factory);
+// A camera source: gigecamsrc, or aravissrc.
+bool IsCameraSource(GstElement* e);
 // Every element in BIN, nested bins included, roughly in the order of the description (each a
 // new reference).
 std::vector<GstElement*> AllElements(GstBin* bin);

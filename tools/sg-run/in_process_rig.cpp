@@ -38,7 +38,7 @@ bool InProcessRig::Attach(GstBin* pipeline, const RigSceneOptions& options, std:
     return false;
   }
   for (GstElement* e : AllElements(pipeline)) {
-    if (FactoryName(e) == "aravissrc" || FactoryName(e) == "gigecamsrc") {
+    if (IsCameraSource(e)) {
       ArvCamera* cam = nullptr;
       g_object_get(e, "camera", &cam, nullptr);
       ArvDevice* dev = cam ? arv_camera_get_device(cam) : nullptr;

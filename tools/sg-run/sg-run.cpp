@@ -126,16 +126,10 @@ GstBusSyncReply SyncHandler(GstBus*, GstMessage* m, gpointer data) {
   return GST_BUS_PASS;
 }
 
-bool IsCamera(GstObject* o) {
-  if (!GST_IS_ELEMENT(o)) return false;
-  const std::string fac = sg::FactoryName(GST_ELEMENT(o));
-  return fac == "gigecamsrc" || fac == "aravissrc";
-}
+bool IsCamera(GstObject* o) { return GST_IS_ELEMENT(o) && sg::IsCameraSource(GST_ELEMENT(o)); }
 
 std::string Hint(GstMessage* m, const GError* e) {
-  GstObject* src = GST_MESSAGE_SRC(m);
-  const std::string fac = GST_IS_ELEMENT(src) ? sg::FactoryName(GST_ELEMENT(src)) : "";
-  if (fac == "gigecamsrc" || fac == "aravissrc")
+  if (IsCamera(GST_MESSAGE_SRC(m)))
     return "check camera-name (for the virtual cell: is fake-rig running, and does this run in "
            "its client namespace, `ip netns exec sgcell-client ...`?)";
   if (e && e->domain == GST_RESOURCE_ERROR && e->code == GST_RESOURCE_ERROR_NO_SPACE_LEFT)
