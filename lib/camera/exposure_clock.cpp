@@ -30,10 +30,13 @@ void ExposureClock::Reset() { offset_.Clear(); }
 
 int64_t ExposureClock::Fitted(const FrameTimes& t) {
   const int64_t offset = t.arrival_ns - t.device_ns;
-  // A clock that went back, or an offset far from the fit (a camera that restarted its clock,
-  // a host clock step): the old samples describe another clock.
-  if (!offset_.empty() &&
-      (t.device_ns <= last_device_ns_ || std::llabs(offset - offset_.Value()) > kMaxJumpNs)) {
+  // A camera clock that went back or jumped ahead (a restart), or a host clock step: the old
+  // samples describe another clock. A frame that arrives earlier than the fit allows is one of
+  // these; a late one is usually a frame that waited (a busy host), and only a second's lateness
+  // counts as a host clock step.
+  const int64_t fit = offset_.Value();
+  if (!offset_.empty() && (t.device_ns <= last_device_ns_ || offset < fit - kMaxJumpNs ||
+                           offset > fit + kMaxSyncErrorNs)) {
     offset_.Clear();
     ++restarts_;
   }

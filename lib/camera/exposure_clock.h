@@ -56,7 +56,7 @@ class ExposureClock {
 
   static constexpr int64_t kWindowNs = 1000000000;        // the fit's window: 1 s of frames
   static constexpr int64_t kMaxSyncErrorNs = 1000000000;  // beyond this, not synchronised
-  static constexpr int64_t kMaxJumpNs = 100000000;        // a fit that moves by this restarts
+  static constexpr int64_t kMaxJumpNs = 100000000;        // an arrival this much early restarts
 
  private:
   int64_t Fitted(const FrameTimes& t);

@@ -483,7 +483,11 @@ static gboolean gst_gige_cam_src_query(GstBaseSrc *src, GstQuery *query) {
     GST_OBJECT_UNLOCK(self);
     const GstClockTime transfer = static_cast<GstClockTime>(
         (self->payload * 8.0 / (mbps * 1e6) + leader_ms * 1e-3) * GST_SECOND);
-    gst_query_set_latency(query, TRUE, transfer, transfer + self->frame_duration);
+    // The most: one frame more (a frame may wait for the one ahead); unknown without a rate.
+    const GstClockTime most = GST_CLOCK_TIME_IS_VALID(self->frame_duration)
+                                  ? transfer + self->frame_duration
+                                  : GST_CLOCK_TIME_NONE;
+    gst_query_set_latency(query, TRUE, transfer, most);
     return TRUE;
   }
   return GST_BASE_SRC_CLASS(gst_gige_cam_src_parent_class)->query(src, query);
@@ -554,6 +558,16 @@ static GstFlowReturn gst_gige_cam_src_create(GstPushSrc *psrc, GstBuffer **out) 
       self->warned_timeout = FALSE;
     }
     self->last_frame_us = g_get_monotonic_time();
+    size_t size = 0;
+    const void *data = arv_buffer_get_data(b, &size);
+    const gint w = arv_buffer_get_image_width(b), h = arv_buffer_get_image_height(b);
+    if (!data || w <= 0 || h <= 0 || size < static_cast<size_t>(w) * h) {
+      arv_stream_push_buffer(self->stream, b);  // not an image (Aravis said complete)
+      GST_OBJECT_LOCK(self);
+      ++self->stats->incomplete;
+      GST_OBJECT_UNLOCK(self);
+      continue;
+    }
 
     const int64_t exposure =
         self->clock->Exposure({static_cast<int64_t>(arv_buffer_get_timestamp(b)),
@@ -590,13 +604,6 @@ static GstFlowReturn gst_gige_cam_src_create(GstPushSrc *psrc, GstBuffer **out) 
       continue;
     }
 
-    size_t size = 0;
-    const void *data = arv_buffer_get_data(b, &size);
-    const gint w = arv_buffer_get_image_width(b), h = arv_buffer_get_image_height(b);
-    if (!data || size < static_cast<size_t>(w) * h) {
-      arv_stream_push_buffer(self->stream, b);
-      continue;
-    }
     auto *held = new HeldFrame{ARV_STREAM(g_object_ref(self->stream)), b};
     GstBuffer *buf = gst_buffer_new_wrapped_full(
         static_cast<GstMemoryFlags>(0), const_cast<void *>(data), static_cast<gsize>(w) * h, 0,

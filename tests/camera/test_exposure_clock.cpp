@@ -79,6 +79,23 @@ GST_START_TEST(test_fitted_restarts_when_the_clock_goes_back) {
 }
 GST_END_TEST;
 
+// A frame that waited 300 ms (a busy host) keeps the fit: its stamp is still its exposure, and
+// the next frames' too. A camera clock that jumps ahead restarts the fit.
+GST_START_TEST(test_fitted_keeps_the_fit_through_a_late_frame) {
+  sg::ExposureClock clock(sg::CameraClock::kFitted, kLeader);
+  for (int k = 0; k < 150; ++k) {
+    const int64_t exposure = kHost0 + k * kPeriod;
+    const int64_t late = k == 100 ? 300 * kMs : (k % 3) * kMs / 10;
+    const int64_t e = clock.Exposure({Device(exposure), exposure + kLeader + late});
+    if (k >= 60) ck_assert_int_le(std::llabs(e - exposure), kMs / 10);
+  }
+  ck_assert_uint_eq(clock.restarts(), 0);
+  const int64_t exposure = kHost0 + 150 * kPeriod;
+  clock.Exposure({Device(exposure) + 5000 * kMs, exposure + kLeader});
+  ck_assert_uint_eq(clock.restarts(), 1);
+}
+GST_END_TEST;
+
 // Synchronised clocks are taken as they are: realtime as is, TAI less the kernel's offset.
 GST_START_TEST(test_synchronised_clocks) {
   const int64_t exposure = kHost0 + 7 * kPeriod, arrival = exposure + 25 * kMs;
@@ -116,6 +133,7 @@ static Suite *camera_suite(void) {
   tcase_add_test(tc, test_second_min);
   tcase_add_test(tc, test_fitted_follows_a_free_running_clock);
   tcase_add_test(tc, test_fitted_restarts_when_the_clock_goes_back);
+  tcase_add_test(tc, test_fitted_keeps_the_fit_through_a_late_frame);
   tcase_add_test(tc, test_synchronised_clocks);
   tcase_add_test(tc, test_unsynchronised_camera_falls_back_to_fitted);
   return s;

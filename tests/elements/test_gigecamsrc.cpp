@@ -18,9 +18,10 @@ struct Pulled {
   guint64 offset;
 };
 
-GstElement *Launch(const std::string &src_props, GstElement **sink) {
+GstElement *Launch(const std::string &src_props, GstElement **sink,
+                   const char *framerate = "50/1") {
   const std::string desc = "gigecamsrc name=cam camera-name=Fake_1 " + src_props +
-                           " ! video/x-raw,width=64,height=48,framerate=50/1"
+                           " ! video/x-raw,width=64,height=48,framerate=" + framerate +
                            " ! appsink name=out sync=false max-buffers=64 drop=false";
   GError *err = nullptr;
   GstElement *p = gst_parse_launch(desc.c_str(), &err);
@@ -140,6 +141,39 @@ GST_START_TEST(test_held_frames_are_not_overwritten) {
 }
 GST_END_TEST;
 
+// The latency it reports: a frame's transfer at link-speed, at most one frame more; without a
+// frame rate the most is unknown (not a sum that wraps around).
+GST_START_TEST(test_latency_is_the_transfer) {
+  for (const char *rate : {"50/1", "0/1"}) {
+    GstElement *sink;
+    GstElement *p = Launch("camera-clock=realtime link-speed=100", &sink, rate);
+    ck_assert_int_ne(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+    Pull(p, sink, 2);
+    GstElement *cam = gst_bin_get_by_name(GST_BIN(p), "cam");
+    GstPad *pad = gst_element_get_static_pad(cam, "src");
+    GstQuery *q = gst_query_new_latency();
+    ck_assert(gst_pad_query(pad, q));
+    gboolean live = FALSE;
+    GstClockTime min = 0, max = 0;
+    gst_query_parse_latency(q, &live, &min, &max);
+    ck_assert(live);
+    const GstClockTime transfer = 64 * 48 * 8 * GST_SECOND / 100000000;  // 3072 B, 100 Mbit/s
+    ck_assert_msg(min + 1 >= transfer && min <= transfer + 1, "min latency %" GST_TIME_FORMAT,
+                  GST_TIME_ARGS(min));
+    if (std::string(rate) == "50/1")
+      ck_assert_uint_eq(max, min + 20 * GST_MSECOND);
+    else
+      ck_assert(!GST_CLOCK_TIME_IS_VALID(max));
+    gst_query_unref(q);
+    gst_object_unref(pad);
+    gst_object_unref(cam);
+    gst_element_set_state(p, GST_STATE_NULL);
+    gst_object_unref(sink);
+    gst_object_unref(p);
+  }
+}
+GST_END_TEST;
+
 // No such camera, or a feature it does not have: an error that names the camera and says what
 // to check; the pipeline does not start.
 GST_START_TEST(test_bad_camera_is_a_clear_error) {
@@ -173,6 +207,7 @@ static Suite *gigecamsrc_suite(void) {
   suite_add_tcase(s, tc);
   tcase_add_test(tc, test_frames_carry_their_exposure);
   tcase_add_test(tc, test_held_frames_are_not_overwritten);
+  tcase_add_test(tc, test_latency_is_the_transfer);
   tcase_add_test(tc, test_bad_camera_is_a_clear_error);
   return s;
 }
