@@ -19,8 +19,9 @@
 #   OUT=/some/dir bash scripts/virtual-cell-demo.sh
 #   DEMO_VARS="FILTER_OPTIONS='damping=60'" bash scripts/virtual-cell-demo.sh   # more pipeline
 #                                       # variables (pipelines/virtual-cell.pipeline) for sg-run
-#   LINK_RATE=1gbit bash scripts/virtual-cell-demo.sh   # each camera's link shaped as 1 GbE
-#                                       # (fake-rig --link-rate; default off: memory speed)
+#   LINK_RATE=off bash scripts/virtual-cell-demo.sh   # the cameras' links at memory speed
+#                                       # (default 1gbit: each shaped as 1 GbE, fake-rig
+#                                       # --link-rate: a full frame takes ~19 ms, as in a cell)
 #   RIG_OPTIONS="--prefix mine" bash scripts/virtual-cell-demo.sh   # more fake-rig options
 #
 # Needs root for the network namespaces. Without root it falls back to Aravis's in-process Fake
@@ -30,7 +31,8 @@ cd "$(dirname "$0")/.."
 ROOT=$PWD
 BUILD=${BUILD:-$ROOT/build}
 OUT=${OUT:-/tmp/sensorguide-demo}
-LINK_RATE=${LINK_RATE:-off}
+LINK_RATE_GIVEN=${LINK_RATE:+yes}
+LINK_RATE=${LINK_RATE:-1gbit}
 RIG_OPTIONS=${RIG_OPTIONS:-}
 . scripts/lib/demo.sh  # the scene (TRAJECTORY, ENGAGE_CHOICES, HIDE_AT), engage and waits
 RUN_AFTER_ENGAGE=17  # the run ends 17 s after engage
@@ -79,13 +81,15 @@ echo \$? > "$OUT/sg-run.rc"
 INNER
 
 echo "virtual cell demo: figure-eight, engage at trajectory time ${ENGAGE_CHOICES// / or } s, marker hidden at ${HIDE_AT} s for 1 s, ${RUN_AFTER_ENGAGE} s engaged; files in $OUT"
+[ "$(id -u)" != 0 ] || echo "camera links: $LINK_RATE (LINK_RATE=off: memory speed; frame arrival after exposure below)"
 if [ "$(id -u)" = 0 ]; then
   "$BUILD/tools/fake-rig/fake-rig" $RIG_CPU --quiet --truth "$OUT/truth.csv" --hide "$HIDE_AT:1" \
       --trajectory "$TRAJECTORY" --link-rate "$LINK_RATE" $RIG_OPTIONS \
       -- env SG_RIG= SG_VARS= bash "$OUT/cell.sh" 2> "$OUT/fake-rig.log"
 else
   echo "not root: no network namespaces; using the in-process Aravis Fake interface instead"
-  [ "$LINK_RATE" = off ] || echo "LINK_RATE=$LINK_RATE ignored: the in-process cameras have no link"
+  [ -z "$LINK_RATE_GIVEN" ] || [ "$LINK_RATE" = off ] ||
+    echo "LINK_RATE=$LINK_RATE ignored: the in-process cameras have no link"
   SG_RIG="--fake-rig --rig-truth $OUT/truth.csv --rig-hide $HIDE_AT:1 --rig-trajectory $TRAJECTORY" \
   SG_VARS="CAMERA_LEFT=Fake_1 CAMERA_RIGHT=Fake_1 RSI_PORT=49152" bash "$OUT/cell.sh"
 fi
